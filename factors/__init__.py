@@ -1,8 +1,9 @@
 """Custom SE(3) factors whose Jacobians come from the identity sheet (posegraph.lie).
 
 Batched factor sets (all factors of one kind as arrays; residuals (m, 6) and
-left-perturbation Jacobians (m, k, 6, 6) in one numpy pass) and, for each, a
-``gtsam.CustomFactor`` adapter (``FactorSet.to_gtsam``).
+left-perturbation Jacobians (m, k, 6, 6) in one numpy pass).  They depend on
+``posegraph.lie`` and numpy only; ``posegraph.bridge.custom_factors`` puts any
+of them into a GTSAM graph as ``gtsam.CustomFactor``.
 """
 
 from .base import FactorSet, Linearization

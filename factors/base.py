@@ -7,7 +7,8 @@ from the touched poses ``(m, k, 4, 4)``, the residual ``e`` (m, 6) in the
 sheet's order and, on request, its Jacobians ``(m, k, 6, 6)`` with respect to
 left perturbations ``T <- exp(d^) T`` of each touched pose.  Everything else
 (whitening by the square-root information, robust reweighting, the cost in
-GTSAM's convention, slicing, the GTSAM adapter) is here, once.
+GTSAM's convention, slicing, change of world frame) is here, once; the GTSAM
+adapter is ``posegraph.bridge.custom_factors``.
 """
 
 from __future__ import annotations
@@ -55,7 +56,6 @@ class FactorSet:
     loss: RobustLoss | None = None
     jacobian: str = "exact"  # or "identity", "first-order": see factors.jacobians
 
-    arity = 0  # number of poses a factor touches
     absolute = False  # True where ``measured`` is a pose in the world frame (priors, interpolation)
 
     def __post_init__(self) -> None:
@@ -137,12 +137,6 @@ class FactorSet:
             if isinstance(value, np.ndarray) and value.ndim >= 1 and value.shape[0] == len(self):
                 changes[f.name] = value[index]
         return dataclasses.replace(self, **changes)
-
-    def to_gtsam(self, key_of=None) -> list:
-        """One ``gtsam.CustomFactor`` per factor over ``gtsam.Pose3`` values (see factors.gtsam_adapter)."""
-        from .gtsam_adapter import custom_factors
-
-        return custom_factors(self, key_of)
 
 
 def indices(name: str, value, m: int) -> np.ndarray:

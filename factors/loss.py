@@ -1,4 +1,5 @@
-"""Robust losses on the whitened residual norm, applied as GTSAM's robust noise models do.
+"""Robust losses on the whitened residual norm, applied as GTSAM's robust noise models do
+(``posegraph.bridge.robust_estimator`` gives GTSAM's own).
 
 For a factor with whitened residual ``r`` and ``s = |r|``, the cost is
 ``loss(s)`` (``s^2 / 2`` without a robust loss) and the linearised system is
@@ -28,11 +29,6 @@ class Huber:
         s = np.abs(s)
         return np.where(s <= self.k, 1.0, self.k / np.maximum(s, self.k))
 
-    def to_gtsam(self):
-        import gtsam
-
-        return gtsam.noiseModel.mEstimator.Huber.Create(self.k)
-
 
 @dataclass(frozen=True)
 class Cauchy:
@@ -45,11 +41,6 @@ class Cauchy:
 
     def weight(self, s: np.ndarray) -> np.ndarray:
         return self.k * self.k / (self.k * self.k + s * s)
-
-    def to_gtsam(self):
-        import gtsam
-
-        return gtsam.noiseModel.mEstimator.Cauchy.Create(self.k)
 
 
 RobustLoss = Huber | Cauchy

@@ -20,7 +20,7 @@ from pathlib import Path
 import gtsam
 import numpy as np
 
-from posegraph import datasets
+from posegraph.io import datasets
 from posegraph.io import read_g2o
 
 DEFAULT = ("city10000", "torus3D")

@@ -59,9 +59,9 @@ LABELS = {
     "mrob": "mrob",
 }
 PROBES = {
-    "posegraph": "import posegraph.solve",
-    "posegraph-file": "import posegraph.solve",
-    "gtsam": "import gtsam, posegraph.gtsam_graph",
+    "posegraph": "import posegraph.optimizer",
+    "posegraph-file": "import posegraph.optimizer",
+    "gtsam": "import gtsam, posegraph.bridge",
     "g2o": "import g2opy; g2opy.SparseOptimizer()",
     "ceres": "import pyceres; pyceres.Problem()",
     "mrob": "import numpy, mrob; mrob.SE3(numpy.zeros(6)).T()",
@@ -136,9 +136,9 @@ def fmt_excess(c: float, best: float) -> str:
 
 
 def main() -> None:
-    from posegraph import datasets
-    from posegraph.gtsam_graph import gtsam_cost
-    from posegraph.solve import graph_cost
+    from posegraph.io import datasets
+    from posegraph.bridge import gtsam_cost
+    from posegraph.optimizer import graph_cost
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="runs per case, median time (default 3)")

@@ -1,6 +1,6 @@
 """Trajectory smoothing against GTSAM's white-noise-on-acceleration smoother, side by side in one run.
 
-Trajectories with known ground truth (``posegraph.motions``: a hand-held
+Trajectories with known ground truth (``posegraph.trajectory.motions``: a hand-held
 camera, a car; 30-200 Hz), white noise added (0.5-2 cm per axis on positions,
 0.5-2 degrees per axis on rotations).  For each:
 
@@ -65,7 +65,7 @@ _P = np.array([3, 4, 5, 0, 1, 2])  # [rho, phi] <-> GTSAM's [omega, v]
 
 def make_case(case) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(t (n,), truth (n, 4, 4), noisy (n, 4, 4)) of a case, deterministic."""
-    from posegraph.motions import MOTIONS, add_noise
+    from posegraph.trajectory.motions import MOTIONS, add_noise
 
     motion, rate, duration, st, sr_deg, seed = case
     t, truth = MOTIONS[motion](duration=duration, rate=rate, seed=seed)
@@ -151,7 +151,7 @@ def child(job: dict) -> dict:
             out["iterations"] = iters
         elif job["kind"] == "smooth":
             from posegraph.io.trajectory import Trajectory
-            from posegraph.smooth import smooth
+            from posegraph.smoothing import smooth
 
             t0 = time.perf_counter()
             r = smooth(Trajectory(t, z, "tum"))
@@ -290,13 +290,13 @@ def clean_case(motion: str, rate: int, decimals: int | None) -> dict:
     import warnings
 
     from posegraph.io.trajectory import Trajectory, parse_trajectory
-    from posegraph.smooth import smooth
+    from posegraph.smoothing import smooth
 
     case = (motion, rate, 60, 0.0, 0.0, 11)
     t, truth, _ = make_case(case)
     traj = Trajectory(t, truth, "tum")
     if decimals is not None:
-        from posegraph.io import _rotations as rot
+        from posegraph.lie import rotations as rot
 
         q = rot.matrix_to_quaternion(truth[:, :3, :3])
         text = "".join(f"{a:.6f} " + " ".join(f"{v:.{decimals}f}" for v in row) + "\n"

@@ -35,9 +35,9 @@ CHILD = textwrap.dedent(
     import json, sys, time, warnings
     warnings.simplefilter("ignore")
     import numpy as np
-    from posegraph import datasets
-    from posegraph.solve import LMParams, solve
-    from posegraph.solve.initialise import chordal
+    from posegraph.io import datasets
+    from posegraph.optimizer import LMParams, solve
+    from posegraph.optimizer.initialise import chordal
     job = json.loads(sys.argv[1])
     graph = datasets.load(job["dataset"])
     out = {}
@@ -53,7 +53,7 @@ CHILD = textwrap.dedent(
         out = dict(cost=r.final_cost, time=r.time_s, iterations=r.iterations, init_time=t_init)
     elif job["kind"] == "gtsam-direct-file":
         import gtsam
-        from posegraph.gtsam_graph import to_gtsam
+        from posegraph.bridge import to_gtsam
         t0 = time.perf_counter()
         edges, values = to_gtsam(graph)
         g = gtsam.NonlinearFactorGraph(edges)
@@ -68,7 +68,7 @@ CHILD = textwrap.dedent(
         out = dict(cost=r.final_cost, time=time.perf_counter() - t0, iterations=r.iterations)
     elif job["kind"] == "overhead-direct":
         import gtsam
-        from posegraph.gtsam_graph import to_gtsam
+        from posegraph.bridge import to_gtsam
         t0 = time.perf_counter()
         edges, values = to_gtsam(graph)
         g = gtsam.NonlinearFactorGraph(edges)
@@ -103,7 +103,7 @@ def run(job: dict, repeat: int = 1) -> dict:
 
 
 def main() -> None:
-    from posegraph import datasets
+    from posegraph.io import datasets
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="runs per timed figure (median); default 3")

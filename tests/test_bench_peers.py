@@ -20,8 +20,8 @@ sys.path.insert(0, str(SCRIPTS))
 
 from peers import lie, report, solvers  # noqa: E402
 
-from posegraph import datasets  # noqa: E402
-from posegraph.gtsam_graph import gtsam_cost  # noqa: E402
+from posegraph.io import datasets  # noqa: E402
+from posegraph.bridge import gtsam_cost  # noqa: E402
 from posegraph.lie import se3  # noqa: E402
 
 # generic angles (0.2 to 2.4 rad): conventions, not accuracy, are under test here

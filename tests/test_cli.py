@@ -62,7 +62,7 @@ def test_optimize_writes_graph_report_and_plot(tmp_path):
     assert len(r["history"]) == r["iterations"] + 1
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and plot.stat().st_size > 20_000
     from posegraph.io.g2o import read_g2o
-    from posegraph.solve import graph_cost
+    from posegraph.optimizer import graph_cost
 
     back = read_g2o(out)
     assert back.num_vertices == 125 and back.num_edges == 297

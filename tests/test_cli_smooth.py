@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from posegraph.io.trajectory import Trajectory, read_trajectory, write_trajectory
-from posegraph.motions import add_noise, handheld
+from posegraph.trajectory.motions import add_noise, handheld
 
 from test_cli import ENTRY, assert_one_line_error  # noqa: F401  (the entry point and the error check)
 from test_cli import cli as posegraph_cli

@@ -12,6 +12,7 @@ import pytest
 
 from posegraph import conventions as cv
 from posegraph.lie import se3
+from posegraph.lie.numerical import numerical_jacobian
 
 CHARTS = list(cv.CHARTS.values())
 PAIRS = list(itertools.product(CHARTS, CHARTS))
@@ -33,7 +34,7 @@ def poses(seed: int) -> np.ndarray:
 @pytest.mark.parametrize("a, b", PAIRS, ids=[f"{a.name}->{b.name}" for a, b in PAIRS])
 def test_tangent_map_is_the_derivative_of_changing_chart(a, b):
     for t in poses(1):
-        numeric = cv.numerical_jacobian(lambda d: b.local(t, a.perturb(t, d)), np.zeros(6))
+        numeric = numerical_jacobian(lambda d: b.local(t, a.perturb(t, d)), np.zeros(6))
         np.testing.assert_allclose(cv.tangent_map(a, b, t), numeric, atol=TOL, rtol=0)
         # and back: M_ba M_ab = 1
         np.testing.assert_allclose(cv.tangent_map(b, a, t) @ cv.tangent_map(a, b, t), np.eye(6), atol=1e-12)
@@ -52,8 +53,8 @@ def test_covariance_information_and_jacobian_conversions(a, b):
         # a Jacobian w.r.t. the pose: of the between error against a fixed other pose
         other, z = se3.exp(rng.normal(size=6)), se3.exp(rng.normal(size=6) * 0.3)
         f = lambda tt: se3.log(se3.inverse(other @ z) @ tt)  # noqa: E731
-        h_a = cv.numerical_jacobian(lambda d: f(a.perturb(t, d)), np.zeros(6))
-        h_b = cv.numerical_jacobian(lambda d: f(b.perturb(t, d)), np.zeros(6))
+        h_a = numerical_jacobian(lambda d: f(a.perturb(t, d)), np.zeros(6))
+        h_b = numerical_jacobian(lambda d: f(b.perturb(t, d)), np.zeros(6))
         np.testing.assert_allclose(cv.convert_jacobian(h_a, a, b, t), h_b, atol=TOL * max(1, np.abs(h_b).max()))
         v = rng.normal(size=6)
         np.testing.assert_allclose(cv.convert_vector(cv.convert_vector(v, a, b, t), b, a, t), v, atol=1e-10)
@@ -64,10 +65,10 @@ def test_exp_and_log_jacobians_of_each_chart(c):
     for xi_sheet in twists(3):
         xi = c.from_sheet(xi_sheet)
         t = c.exp(xi)
-        numeric_exp = cv.numerical_jacobian(lambda d: c.local(t, c.exp(xi + d)), np.zeros(6))
+        numeric_exp = numerical_jacobian(lambda d: c.local(t, c.exp(xi + d)), np.zeros(6))
         np.testing.assert_allclose(c.exp_jacobian(xi), numeric_exp, atol=TOL, rtol=0)
         if np.linalg.norm(xi_sheet[3:]) < np.pi - 1e-3:  # log is continuous there
-            numeric_log = cv.numerical_jacobian(lambda d: c.log(c.perturb(t, d)), np.zeros(6))
+            numeric_log = numerical_jacobian(lambda d: c.log(c.perturb(t, d)), np.zeros(6))
             np.testing.assert_allclose(c.log_jacobian(t), numeric_log, atol=TOL, rtol=0)
         np.testing.assert_allclose(c.log_jacobian(t) @ c.exp_jacobian(xi), np.eye(6), atol=1e-10)
 
@@ -81,8 +82,8 @@ def test_between_jacobians_in_each_chart(c):
         e, hi, hj = cv.between_jacobians(c, t, tj, z)
         f = lambda ti, tjj: c.from_sheet(se3.log(se3.inverse(ti @ z) @ tjj))  # noqa: E731
         np.testing.assert_allclose(e, f(t, tj), atol=1e-14)
-        np.testing.assert_allclose(hi, cv.numerical_jacobian(lambda d: f(c.perturb(t, d), tj), np.zeros(6)), atol=TOL)
-        np.testing.assert_allclose(hj, cv.numerical_jacobian(lambda d: f(t, c.perturb(tj, d)), np.zeros(6)), atol=TOL)
+        np.testing.assert_allclose(hi, numerical_jacobian(lambda d: f(c.perturb(t, d), tj), np.zeros(6)), atol=TOL)
+        np.testing.assert_allclose(hj, numerical_jacobian(lambda d: f(t, c.perturb(tj, d)), np.zeros(6)), atol=TOL)
 
 
 def test_gtsam_chart_is_gtsams_pose3():

@@ -6,9 +6,9 @@ import json
 
 import pytest
 
-from posegraph.solve import LMParams
-from posegraph.solve.variants import compare_jacobians
-from posegraph.synthetic import make_graph
+from posegraph.optimizer import LMParams
+from posegraph.conventions.variants import compare_jacobians
+from posegraph.graph.synthetic import make_graph
 
 from test_cli import assert_one_line_error, cli
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from posegraph import datasets
+from posegraph.io import datasets
 from posegraph.errors import InputError, InputWarning
 from posegraph.graph import PoseGraph
 

@@ -17,6 +17,7 @@ from factors import (
     PriorFactors,
     parse_loss,
 )
+from posegraph.bridge import custom_factors, robust_estimator
 from posegraph.lie import charts, se3
 
 H = 1e-6  # central-difference step
@@ -210,7 +211,7 @@ def test_interpolation_cost_at_ends_equals_gtsam_prior():
 @pytest.mark.parametrize("loss", [Huber(1.345), Cauchy(0.5)])
 def test_robust_losses_match_gtsam(loss):
     s = np.concatenate([np.linspace(0, 10, 101), [1e-9, 1.345, 0.5]])
-    estimator = loss.to_gtsam()
+    estimator = robust_estimator(loss)
     np.testing.assert_allclose(loss.loss(s), [estimator.loss(x) for x in s], rtol=1e-14)
     np.testing.assert_allclose(loss.weight(s), [estimator.weight(x) for x in s], rtol=1e-14)
     rng = np.random.default_rng(9)
@@ -263,7 +264,7 @@ def numerical_gtsam_jacobian(factor, values, key):
 
 def check_adapter(factor_set, poses):
     values = gtsam_values(poses)
-    customs = factor_set.to_gtsam()
+    customs = custom_factors(factor_set)
     costs = factor_set.costs(poses)
     for k, custom in enumerate(customs):
         assert custom.error(values) == pytest.approx(costs[k], rel=1e-12)

@@ -10,8 +10,9 @@ import pytest
 from gtsam.utils.numerical_derivative import numericalDerivative21, numericalDerivative22
 
 from factors import BetweenFactors, InterpolationFactors
+from posegraph.bridge import custom_factors
 from posegraph.lie import charts, se3
-from posegraph.synthetic import SHAPES, make_graph
+from posegraph.graph.synthetic import SHAPES, make_graph
 
 
 def lm(graph: gtsam.NonlinearFactorGraph, initial: gtsam.Values) -> gtsam.Values:
@@ -66,7 +67,7 @@ def test_between_factors_reach_gtsam_optimum(shape):
         )  # fmt: skip
     ours = BetweenFactors(i=g.edge_i, j=g.edge_j, measured=g.measured, sqrt_information=g.sqrt_information())
     custom = gtsam.NonlinearFactorGraph()
-    for f in ours.to_gtsam():
+    for f in custom_factors(ours):
         custom.add(f)
     gauge(builtin, g.poses[0])
     gauge(custom, g.poses[0])
@@ -121,7 +122,7 @@ def test_interpolation_factors_mixed_with_builtin_reach_the_same_optimum():
     ours = InterpolationFactors(i1=left, i2=left + 1, alpha=alpha, measured=z, sqrt_information=r)
 
     graph_ours = gtsam.NonlinearFactorGraph(builtin_part)
-    for f in ours.to_gtsam():
+    for f in custom_factors(ours):
         graph_ours.add(f)
     graph_ref = gtsam.NonlinearFactorGraph(builtin_part)
     model_ref = gtsam.noiseModel.Diagonal.Sigmas(charts.swap_tangent(sigma))

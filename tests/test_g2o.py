@@ -15,12 +15,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from posegraph import datasets
+from posegraph.io import datasets
 from posegraph.errors import InputError, InputWarning
 from posegraph.graph import PoseGraph
-from posegraph.gtsam_graph import gtsam_cost, gtsam_information, to_gtsam, to_values
+from posegraph.bridge import gtsam_cost, gtsam_information, to_gtsam, to_values
 from posegraph.io import format_g2o, parse_g2o, read_g2o, write_g2o
-from posegraph.io import _rotations as rot
+from posegraph.lie import rotations as rot
 from posegraph.lie import se3
 
 GTSAM_DATA = datasets.gtsam_data_dir()
@@ -169,7 +169,7 @@ def test_cost_in_the_sheets_convention_equals_gtsam(name: str) -> None:
     if graph.dim == 3:
         e = se3.log(se3.inverse(graph.measured) @ se3.inverse(t_i) @ t_j)
     else:
-        e = se2_log(rot.inverse(graph.measured) @ rot.inverse(t_i) @ t_j)
+        e = se2_log(rot.homogeneous_inverse(graph.measured) @ rot.homogeneous_inverse(t_i) @ t_j)
     cost = 0.5 * np.einsum("mi,mij,mj->", e, graph.information, e)
     assert cost == pytest.approx(gtsam_cost(graph), rel=1e-9)
 
@@ -491,10 +491,10 @@ def test_missing_vertices(tmp_path: Path) -> None:
 def test_spanning_tree_uses_the_earliest_edge_and_inverts_backward_edges() -> None:
     rng = np.random.default_rng(5)
     truth = rot.se2_to_matrix(rng.normal(size=(4, 3)))
-    truth = rot.inverse(truth[0]) @ truth
+    truth = rot.homogeneous_inverse(truth[0]) @ truth
 
     def edge(a, b, noise=0.0):
-        z = rot.inverse(truth[a]) @ truth[b] @ rot.se2_to_matrix(np.array([noise, 0, 0]))
+        z = rot.homogeneous_inverse(truth[a]) @ truth[b] @ rot.se2_to_matrix(np.array([noise, 0, 0]))
         p = rot.matrix_to_se2(z)
         return f"EDGE_SE2 {a} {b} {' '.join(map(repr, p.tolist()))} 1 0 0 1 0 1"
 

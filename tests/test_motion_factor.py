@@ -11,9 +11,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from factors.motion import ConstantVelocityFactors, motion_sqrt_information
+from posegraph.bridge import custom_factors
 from posegraph.lie import se3
-from posegraph.solve.document import DocumentLM
-from posegraph.solve.params import LMParams
+from posegraph.optimizer.lm import LevenbergMarquardt
+from posegraph.optimizer.params import LMParams
 
 import test_factors
 from test_factors import H, JAC_TOL, gtsam_values, numerical_gtsam_jacobian, unit  # noqa: F401
@@ -125,7 +126,7 @@ def test_gtsam_adapter_cost_and_jacobians(angle):
     poses[:, :3, 3] *= 0.05  # keep GTSAM's retract-based differences well conditioned
     values = gtsam_values(poses)
     costs = f.costs(poses)
-    for k, custom in enumerate(f.to_gtsam()):
+    for k, custom in enumerate(custom_factors(f)):
         assert custom.error(values) == pytest.approx(costs[k], rel=1e-12)
         jf = custom.linearize(values)
         a = np.array(jf.getA())
@@ -136,7 +137,7 @@ def test_gtsam_adapter_cost_and_jacobians(angle):
             np.testing.assert_allclose(block, num, atol=JAC_TOL * 10 * max(1.0, np.abs(num).max()), rtol=0)
 
 
-def test_adapter_factor_inside_a_gtsam_graph_matches_the_document_solver():
+def test_adapter_factor_inside_a_gtsam_graph_matches_posegraphs_solver():
     """A noisy line of poses with priors at both ends and the motion prior between: GTSAM's LM on the
     adapted factors and the document backend on the batched ones reach the same poses."""
     rng = np.random.default_rng(5)
@@ -151,9 +152,9 @@ def test_adapter_factor_inside_a_gtsam_graph_matches_the_document_solver():
                                                                               np.ones(n - 2)))  # fmt: skip
     priors = PriorFactors(i=np.arange(n), measured=noisy, sqrt_information=np.broadcast_to(np.eye(6) * 20, (n, 6, 6)))
     tight = LMParams(relative_tol=1e-12, absolute_tol=1e-14)
-    doc = DocumentLM([priors, motion], noisy, fixed=(), params=tight).run()
+    doc = LevenbergMarquardt([priors, motion], noisy, fixed=(), params=tight).run()
     graph = gtsam.NonlinearFactorGraph()
-    for fac in priors.to_gtsam() + motion.to_gtsam():
+    for fac in custom_factors(priors) + custom_factors(motion):
         graph.add(fac)
     result = gtsam.LevenbergMarquardtOptimizer(graph, gtsam_values(noisy), tight.to_gtsam()).optimize()
     gt_poses = np.stack([result.atPose3(k).matrix() for k in range(n)])
@@ -162,9 +163,10 @@ def test_adapter_factor_inside_a_gtsam_graph_matches_the_document_solver():
     assert doc.final_cost < doc.initial_cost
 
 
-def test_document_solver_reweighting_and_other_right_hand_sides():
-    """DocumentLM.replace_factor_set (same poses, new weights) and solve_for (other right-hand sides):
-    with b = -r solve_for is the Gauss-Newton step of solve_step at zero damping."""
+def test_solver_pieces_reweighting_and_other_right_hand_sides():
+    """LevenbergMarquardt's public pieces: step() is the Gauss-Newton step (the minimiser of
+    |r + H d|^2), step(rhs) solves for another right-hand side and leaves the system as it was,
+    retract moves the poses, set_factors reweights on the same poses."""
     rng = np.random.default_rng(6)
     f, poses = case(rng, 4, 0.4)
     from factors import PriorFactors
@@ -172,18 +174,28 @@ def test_document_solver_reweighting_and_other_right_hand_sides():
     n = poses.shape[0]
     priors = PriorFactors(i=np.arange(n), measured=poses @ se3.exp(rng.normal(scale=0.1, size=(n, 6))),
                           sqrt_information=np.broadcast_to(np.eye(6), (n, 6, 6)))  # fmt: skip
-    lm = DocumentLM([priors, f], poses, fixed=())
-    work = se3.inverse(lm.frame) @ poses
-    lins = lm.linearize(work)
-    gn = lm.solve_step(0.0)
-    np.testing.assert_allclose(lm.solve_for([-lin.residual for lin in lins]), gn, atol=1e-12)
-    zero = lm.solve_for([np.zeros_like(lin.residual) for lin in lins])
+    lm = LevenbergMarquardt([priors, f], poses, fixed=())
+    lins = lm.linearize(poses)
+    gn = lm.step()
+
+    def linear_cost(delta):
+        return sum(float(np.sum((lin.residual + lm.jacobian_times(lin, delta)) ** 2)) for lin in lins)
+
+    for k in range(3):  # the step minimises the linearised cost: any other step is worse
+        other = gn + 1e-3 * rng.normal(size=gn.shape)
+        assert linear_cost(other) > linear_cost(gn)
+    zero = lm.step([np.zeros_like(lin.residual) for lin in lins])
     np.testing.assert_allclose(zero, 0.0, atol=1e-15)
+    np.testing.assert_allclose(lm.step(), gn, atol=1e-14)  # the system is the linearisation's again
+    damped = lm.step(damping=1.0)
+    assert np.linalg.norm(damped) < np.linalg.norm(gn)
+    moved = lm.retract(poses, gn)
+    assert lm.cost(moved) < lm.cost(poses)
     heavier = ConstantVelocityFactors(i0=f.i0, i1=f.i1, i2=f.i2, dt1=f.dt1, dt2=f.dt2,
                                       sqrt_information=10 * f.sqrt_information)  # fmt: skip
-    before = lm.cost(work)
-    lm.replace_factor_set(1, heavier)
-    assert lm.cost(work) == pytest.approx(priors.cost(poses) + 100 * f.cost(poses), rel=1e-10)
-    assert lm.cost(work) > before
+    before = lm.cost(poses)
+    lm.set_factors(1, heavier)
+    assert lm.cost(poses) == pytest.approx(priors.cost(poses) + 100 * f.cost(poses), rel=1e-10)
+    assert lm.cost(poses) > before
     with pytest.raises(ValueError, match="same poses"):
-        lm.replace_factor_set(1, f.take(np.array([0, 1])))
+        lm.set_factors(1, f.take(np.array([0, 1])))

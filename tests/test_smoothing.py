@@ -1,4 +1,4 @@
-"""posegraph.smooth: interpolation at and between keyframes, keyframes and pieces, the noise estimate
+"""posegraph.smoothing: interpolation at and between keyframes, keyframes and pieces, the noise estimate
 (exact Whittaker smoother and SURE against dense algebra), and smoothing itself: errors go down,
 clean trajectories stay clean, gaps are not bridged, relative measurements, resampling, settings."""
 
@@ -14,8 +14,8 @@ from hypothesis import strategies as st
 from posegraph.errors import InputWarning
 from posegraph.io.trajectory import Trajectory
 from posegraph.lie import se3, so3
-from posegraph.motions import add_noise, car, handheld
-from posegraph.smooth import (
+from posegraph.trajectory.motions import add_noise, car, handheld
+from posegraph.smoothing import (
     SmoothOptions,
     interpolate_keyframes,
     keyframe_times,
@@ -23,7 +23,7 @@ from posegraph.smooth import (
     smooth,
     split_pieces,
 )
-from posegraph.smooth import noise as nz
+from posegraph.smoothing import noise as nz
 
 
 def ape(est, gt):

@@ -1,4 +1,4 @@
-"""posegraph.solve: every backend and initialisation on synthetic graphs, gauge handling,
+"""posegraph.optimizer: every backend and initialisation on synthetic graphs, gauge handling,
 robust losses against an outlier loop closure, and the result's bookkeeping."""
 
 from __future__ import annotations
@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 
 from factors import Cauchy, Huber
+from posegraph.bridge import custom_factors
 from posegraph.graph import PoseGraph
 from posegraph.lie import se3
-from posegraph.solve import BACKENDS, INITS, LMParams, graph_cost, solve
-from posegraph.synthetic import make_graph
+from posegraph.optimizer import BACKENDS, INITS, LMParams, graph_cost, solve
+from posegraph.graph.synthetic import make_graph
 
 TIGHT = LMParams(relative_tol=1e-12, absolute_tol=1e-14)
 
@@ -37,8 +38,8 @@ def test_backends_reach_the_same_cost(shape):
         # at these tight tolerances a run at the optimum may also end because no step decreases
         # the cost in double precision, even at the largest damping
         assert results[b].termination.startswith("converged") or results[b].termination == "lambda limit"
-    np.testing.assert_allclose(results["document"].poses, results["gtsam"].poses, atol=1e-6)
-    assert graph_cost(g, results["document"].poses) == pytest.approx(costs["document"], rel=1e-12)
+    np.testing.assert_allclose(results["posegraph"].poses, results["gtsam"].poses, atol=1e-6)
+    assert graph_cost(g, results["posegraph"].poses) == pytest.approx(costs["posegraph"], rel=1e-12)
 
 
 @pytest.mark.parametrize("init", INITS)
@@ -52,7 +53,7 @@ def test_every_initialisation_reaches_the_optimum(sphere, init):
 
 
 def test_chordal_start_is_much_better_than_dead_reckoning(sphere):
-    from posegraph.solve.initialise import chordal
+    from posegraph.optimizer.initialise import chordal
 
     g = sphere.graph
     guess = chordal(g, g.gauge_vertices())
@@ -66,7 +67,7 @@ def test_chordal_start_is_much_better_than_dead_reckoning(sphere):
 
 
 def test_spanning_tree_matches_dead_reckoning_on_a_chain():
-    from posegraph.solve.initialise import spanning_tree
+    from posegraph.optimizer.initialise import spanning_tree
 
     g = make_graph("random_walk", n_poses=30, seed=2).graph
     chain = replace(g, edge_i=g.edge_i[:29], edge_j=g.edge_j[:29], measured=g.measured[:29], information=g.information[:29])
@@ -77,7 +78,7 @@ def test_spanning_tree_matches_dead_reckoning_on_a_chain():
 def test_fixed_vertex_is_the_gauge(sphere, backend):
     g = replace(sphere.graph, fixed=(10,))
     r = solve(g, backend=backend, init="chordal")
-    tol = 0 if backend == "document" else 1e-6
+    tol = 0 if backend == "posegraph" else 1e-6
     np.testing.assert_allclose(r.poses[10], g.poses[10], atol=tol, rtol=0)
     assert abs(r.poses[0] - g.poses[0]).max() > 1e-3  # vertex 0 is free now
 
@@ -98,7 +99,7 @@ def test_disconnected_graph_gets_one_gauge_per_component():
         information=np.concatenate([ga.information, gb.information]),
     )
     np.testing.assert_array_equal(g.gauge_vertices(), [0, ga.num_vertices])
-    for backend in ("document", "gtsam"):
+    for backend in ("posegraph", "gtsam"):
         r = solve(g, backend=backend, init="chordal", params=TIGHT)
         separate = solve(ga, init="chordal", params=TIGHT).final_cost + solve(gb, init="chordal", params=TIGHT).final_cost
         assert r.final_cost == pytest.approx(separate, rel=1e-8)
@@ -107,7 +108,7 @@ def test_disconnected_graph_gets_one_gauge_per_component():
 
 @pytest.mark.parametrize(
     "backend, loss, optimizer",
-    [("document", Huber(1.0), "lm"), ("document", Cauchy(1.0), "lm"), ("gtsam", Huber(1.0), "lm"),
+    [("posegraph", Huber(1.0), "lm"), ("posegraph", Cauchy(1.0), "lm"), ("gtsam", Huber(1.0), "lm"),
      ("gtsam", Cauchy(1.0), "lm"), ("gtsam", None, "gnc")],
 )  # fmt: skip
 def test_robust_losses_down_weight_an_outlier_loop_closure(backend, loss, optimizer):
@@ -128,13 +129,13 @@ def test_robust_losses_down_weight_an_outlier_loop_closure(backend, loss, optimi
 
 def test_robust_costs_agree_between_backends(sphere):
     for loss in (Huber(2.0), Cauchy(2.0)):
-        d = solve(sphere.graph, backend="document", init="chordal", loss=loss, params=TIGHT)
+        d = solve(sphere.graph, backend="posegraph", init="chordal", loss=loss, params=TIGHT)
         g = solve(sphere.graph, backend="gtsam", init="chordal", loss=loss, params=TIGHT)
         assert d.final_cost == pytest.approx(g.final_cost, rel=1e-9)
         assert d.final_cost == pytest.approx(graph_cost(sphere.graph, d.poses, loss), rel=1e-12)
 
 
-@pytest.mark.parametrize("backend", ["document", "gtsam"])
+@pytest.mark.parametrize("backend", ["posegraph", "gtsam"])
 def test_history_is_monotone_and_reported(sphere, backend):
     seen = []
     r = solve(sphere.graph, backend=backend, init="file", progress=seen.append)
@@ -157,7 +158,7 @@ def test_a_run_that_does_not_improve_says_so(sphere):
     assert "the optimisation did not reduce the cost" in again.notes
 
 
-@pytest.mark.parametrize("backend", ["document", "gtsam"])
+@pytest.mark.parametrize("backend", ["posegraph", "gtsam"])
 def test_interrupt_returns_the_best_poses_so_far(sphere, backend):
     def stop_at_two(it):
         if it.iteration == 2:
@@ -195,8 +196,9 @@ def test_2d_graphs_go_through_gtsam():
     for init in ("file", "chordal"):
         r = solve(noisy, backend="gtsam", init=init)
         assert r.final_cost < 1e-12  # consistent measurements: zero cost at the truth
+    assert solve(noisy, backend="posegraph").backend == "gtsam"  # posegraph's own LM is for SE(3)
     with pytest.raises(ValueError, match="3D"):
-        solve(g, backend="document")
+        solve(g, backend="gtsam-custom")
 
 
 def test_bad_choices_are_refused(sphere):
@@ -218,7 +220,7 @@ def _shifted(graph: PoseGraph, offset) -> PoseGraph:
 
 
 def test_spanning_tree_keeps_every_fixed_vertex_exactly():
-    from posegraph.solve.initialise import spanning_tree
+    from posegraph.optimizer.initialise import spanning_tree
 
     g = make_graph("random_walk", n_poses=30, seed=5).graph
     g = replace(g, fixed=(0, 17))
@@ -260,7 +262,7 @@ def test_gnc_with_a_robust_loss_is_refused():
         solve(g, backend="gtsam", optimizer="gnc", loss=Huber(1.0))
 
 
-@pytest.mark.parametrize("backend", ["document", "gtsam"])
+@pytest.mark.parametrize("backend", ["posegraph", "gtsam"])
 def test_far_from_the_origin(backend):
     """UTM-like coordinates (5e6 m) change nothing: the cost is invariant under moving the world."""
     g = make_graph("sphere", n_poses=100, seed=8).graph
@@ -271,7 +273,7 @@ def test_far_from_the_origin(backend):
     assert far.final_cost == pytest.approx(near.final_cost, rel=1e-6)
 
 
-@pytest.mark.parametrize("backend", ["document", "gtsam"])
+@pytest.mark.parametrize("backend", ["posegraph", "gtsam"])
 def test_zero_cost_and_all_fixed_graphs_stop_at_once(backend):
     n = 10  # identity rotations, whole-metre steps: every residual is exactly zero
     poses = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
@@ -296,7 +298,7 @@ def test_a_non_finite_cost_is_an_input_error():
     g = make_graph("grid", n_poses=8, seed=1).graph
     poses = g.poses.copy()
     poses[3, 0, 3] = np.inf
-    for backend in ("document", "gtsam"):
+    for backend in ("posegraph", "gtsam"):
         with pytest.raises(InputError, match="not finite"), np.errstate(invalid="ignore"):
             solve(g.with_poses(poses), backend=backend, init="file")
 
@@ -307,7 +309,7 @@ def test_document_lm_handles_factors_on_four_poses():
     import gtsam
 
     from factors import BetweenFactors, InterpolatedBetweenFactors
-    from posegraph.solve.document import DocumentLM
+    from posegraph.optimizer.lm import LevenbergMarquardt
 
     rng = np.random.default_rng(10)
     n = 12
@@ -326,10 +328,10 @@ def test_document_lm_handles_factors_on_four_poses():
                          sqrt_information=np.broadcast_to(np.eye(6) * 10, (n - 1, 6, 6)).copy())  # fmt: skip
     start = truth @ se3.exp(rng.normal(scale=0.05, size=(n, 6)))
     start[0] = truth[0]
-    r = DocumentLM([f, odo], start, fixed=[0], params=TIGHT).run()
+    r = LevenbergMarquardt([f, odo], start, fixed=[0], params=TIGHT).run()
     assert r.final_cost < 0.5 * r.initial_cost
     graph = gtsam.NonlinearFactorGraph()
-    for c in f.to_gtsam() + odo.to_gtsam():
+    for c in custom_factors(f) + custom_factors(odo):
         graph.add(c)
     graph.add(gtsam.PriorFactorPose3(0, gtsam.Pose3(start[0]), gtsam.noiseModel.Isotropic.Sigma(6, 1e-6)))
     values = gtsam.Values()

@@ -46,6 +46,7 @@ def _checks(charts, xis: np.ndarray) -> tuple[list[list], dict]:
     """Max abs error against central differences of each chart's Jacobians over the twists."""
     from .. import conventions as cv
     from ..lie import se3
+    from ..lie.numerical import numerical_jacobian
 
     a, b = charts[0], charts[-1]
     errors = {c.name: {"exp": 0.0, "log": 0.0, "H_i": 0.0, "H_j": 0.0} for c in charts}
@@ -55,17 +56,17 @@ def _checks(charts, xis: np.ndarray) -> tuple[list[list], dict]:
         tj, z = t @ t, se3.exp(0.9 * xi_sheet)
         for c in charts:
             xi = c.from_sheet(xi_sheet)
-            e_exp = np.abs(c.exp_jacobian(xi) - cv.numerical_jacobian(lambda d: c.local(t, c.exp(xi + d)), np.zeros(6)))
+            e_exp = np.abs(c.exp_jacobian(xi) - numerical_jacobian(lambda d: c.local(t, c.exp(xi + d)), np.zeros(6)))
             err = errors[c.name]
             err["exp"] = max(err["exp"], float(e_exp.max()))
             if np.linalg.norm(xi_sheet[3:]) < np.pi - 1e-3:
-                num = cv.numerical_jacobian(lambda d: c.log(c.perturb(t, d)), np.zeros(6))
+                num = numerical_jacobian(lambda d: c.log(c.perturb(t, d)), np.zeros(6))
                 err["log"] = max(err["log"], float(np.abs(c.log_jacobian(t) - num).max()))
             _, hi, hj = cv.between_jacobians(c, t, tj, z)
             f = lambda ti, tjj: c.from_sheet(se3.log(se3.inverse(ti @ z) @ tjj))  # noqa: E731
-            err["H_i"] = max(err["H_i"], float(np.abs(hi - cv.numerical_jacobian(lambda d: f(c.perturb(t, d), tj), np.zeros(6))).max()))
-            err["H_j"] = max(err["H_j"], float(np.abs(hj - cv.numerical_jacobian(lambda d: f(t, c.perturb(tj, d)), np.zeros(6))).max()))
-        num = cv.numerical_jacobian(lambda d: b.local(t, a.perturb(t, d)), np.zeros(6))
+            err["H_i"] = max(err["H_i"], float(np.abs(hi - numerical_jacobian(lambda d: f(c.perturb(t, d), tj), np.zeros(6))).max()))
+            err["H_j"] = max(err["H_j"], float(np.abs(hj - numerical_jacobian(lambda d: f(t, c.perturb(tj, d)), np.zeros(6))).max()))
+        num = numerical_jacobian(lambda d: b.local(t, a.perturb(t, d)), np.zeros(6))
         conv = max(conv, float(np.abs(cv.tangent_map(a, b, t) - num).max()))
     rows = [[c.name, c.label] + [f"{errors[c.name][k]:.1e}" for k in ("exp", "log", "H_i", "H_j")] for c in charts]
     return rows, {"charts": errors, "conversion": {"from": a.name, "to": b.name, "max_abs_error": conv}}
@@ -74,6 +75,7 @@ def _checks(charts, xis: np.ndarray) -> tuple[list[list], dict]:
 def _twist_report(args, charts) -> int:
     from .. import conventions as cv
     from ..io.atomic import write_json
+    from ..lie.numerical import NUMERICAL_STEP
     from ..lie import se3
 
     if args.random is not None:
@@ -110,7 +112,7 @@ def _twist_report(args, charts) -> int:
         print(_matrix(m))
         report["conversion"] = {"from": a.name, "to": b.name, "M": m.tolist()}
     rows, checks = _checks(charts, xis)
-    print(f"\nmax abs error against five-point central differences (h = {cv.NUMERICAL_STEP:g}) over {len(xis)} twist(s):")
+    print(f"\nmax abs error against five-point central differences (h = {NUMERICAL_STEP:g}) over {len(xis)} twist(s):")
     print(table(["chart", "side, order", "exp J", "log J", "between H_i", "between H_j"], rows, align="<<>>>>"))
     print(f"conversion {a.name} -> {b.name}: {checks['conversion']['max_abs_error']:.2e}")
     report["checks"] = checks
@@ -121,10 +123,10 @@ def _twist_report(args, charts) -> int:
 
 
 def _graph_report(args) -> int:
-    from .. import datasets
+    from ..io import datasets
     from ..io.atomic import atomic_outputs, json_bytes, write_bytes
-    from ..solve import LMParams
-    from ..solve.variants import compare_jacobians
+    from ..optimizer import LMParams
+    from ..conventions.variants import compare_jacobians
 
     graph = datasets.load(args.graph)
     if graph.dim != 3:

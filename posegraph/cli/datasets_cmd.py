@@ -18,7 +18,7 @@ def add_parser(sub, name: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .. import datasets
+    from ..io import datasets
 
     rows = [
         [d.name, f"{d.dim}D" if d.dim else "", d.vertices if d.vertices is not None else "",

@@ -22,8 +22,8 @@ def add_parser(sub, name: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .. import datasets
-    from ..solve import graph_cost
+    from ..io import datasets
+    from ..optimizer import graph_cost
 
     graph = datasets.load(args.input)
     labels = graph.components()

@@ -41,10 +41,10 @@ def add_parser(sub, name: str) -> None:
 def run(args: argparse.Namespace) -> int:
     from factors import parse_loss
 
-    from .. import datasets
+    from ..io import datasets
     from ..io.atomic import atomic_outputs, json_bytes, write_bytes
     from ..io.g2o import encode_g2o
-    from ..solve import LMParams, solve
+    from ..optimizer import LMParams, solve
 
     for flag, path in (("--output", args.output), ("--plot", args.plot), ("--report", args.report)):
         require_writable(flag, path)

@@ -97,7 +97,7 @@ def _check_args(args: argparse.Namespace) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..io.atomic import atomic_outputs, json_bytes, write_bytes
     from ..io.trajectory import encode_trajectory, format_timestamps, read_trajectory
-    from ..smooth import SmoothOptions, smooth
+    from ..smoothing import SmoothOptions, smooth
 
     for flag, path in (("--output", args.output), ("--out-timestamps", args.out_timestamps), ("--plot", args.plot),
                        ("--report", args.report)):  # fmt: skip
@@ -173,7 +173,7 @@ def run(args: argparse.Namespace) -> int:
         if rep:
             write_bytes(rep, json_bytes(report))
         if plot:
-            from ..plots_trajectory import plot_smoothing
+            from ..plots.trajectory import plot_smoothing
 
             if metrics is not None:
                 plot_smoothing(plot, (metrics["input"].times, metrics["input"].aligned),
@@ -211,20 +211,19 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _evaluate(args, traj, out, gt) -> dict:
-    from ..metrics import evaluate
+    from ..trajectory.metrics import evaluate
 
     metrics = {}
     for label, tr in (("input", traj), ("smoothed", out)):
         try:
-            metrics[label] = evaluate(tr.timestamps, tr.poses, gt.timestamps, gt.poses, align=args.align,
-                                      t_max_diff=args.t_max_diff, rpe_delta=args.rpe_delta)  # fmt: skip
+            metrics[label] = evaluate(tr, gt, align=args.align, t_max_diff=args.t_max_diff, rpe_delta=args.rpe_delta)
         except ValueError as exc:
             raise UsageError(f"--gt {args.gt}: {label}: {exc}") from None
     return metrics
 
 
 def _matched_truth(out, gt, t_max_diff):
-    from ..metrics import associate
+    from ..trajectory.metrics import associate
 
     _, i_gt = associate(out.timestamps, gt.timestamps, t_max_diff)
     if i_gt.size == 0:

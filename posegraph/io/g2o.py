@@ -87,8 +87,9 @@ from typing import Union
 import numpy as np
 
 from ..errors import InputError, warn
-from ..graph import PoseGraph, connected_components
-from . import _rotations as rot
+from ..graph import PoseGraph, compose_from_edges, connected_components
+from ..lie import rotations as rot
+from ..lie.charts import swap_matrix
 from .atomic import write_bytes
 from .text import Source, load_text, split_lines
 
@@ -97,7 +98,6 @@ __all__ = ["read_g2o", "parse_g2o", "write_g2o", "format_g2o", "TAGS", "QUAT_SIL
 
 QUAT_SILENT = 1e-5  # |norm - 1| up to this: normalised without a word (rounding in the file)
 QUAT_MAX = 1e-2  # beyond this: refused; in between: normalised with a warning
-_SWAP6 = np.array([3, 4, 5, 0, 1, 2])  # P: [rho, phi] <-> [phi, rho] (ours <-> GTSAM's)
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?|nan|inf|infinity)\Z", re.I | re.A)
 
 
@@ -414,10 +414,10 @@ def params_to_poses(tags: np.ndarray, params: np.ndarray, dim: int) -> tuple[np.
     quat = np.char.endswith(tags, ":QUAT") if n else np.zeros(0, dtype=bool)
     if quat.all():
         q, norms = rot.normalise_quaternion(params[:, 3:7])
-        return rot.pose3(rot.quaternion_to_matrix(q), params[:, :3]), norms
+        return rot.homogeneous(rot.quaternion_to_matrix(q), params[:, :3]), norms
     q, norms[quat] = rot.normalise_quaternion(params[quat, 3:7])
-    poses[quat] = rot.pose3(rot.quaternion_to_matrix(q), params[quat, :3])
-    poses[~quat] = rot.pose3(rot.rpy_to_matrix(params[~quat, 3:6]), params[~quat, :3])
+    poses[quat] = rot.homogeneous(rot.quaternion_to_matrix(q), params[quat, :3])
+    poses[~quat] = rot.homogeneous(rot.rpy_to_matrix(params[~quat, 3:6]), params[~quat, :3])
     return poses, norms
 
 
@@ -436,7 +436,7 @@ def params_to_information(tags: np.ndarray, upper: np.ndarray, dim: int) -> np.n
     if dim == 3 and upper.shape[0]:
         swap = tags == "EDGE3"
         if swap.any():
-            info[swap] = info[swap][:, _SWAP6][:, :, _SWAP6]
+            info[swap] = swap_matrix(info[swap])
     return info
 
 
@@ -446,7 +446,7 @@ def information_to_params(tags: np.ndarray, information: np.ndarray, dim: int) -
     info = np.array(information, dtype=float)
     if dim == 3 and info.shape[0]:
         swap = tags == "EDGE3"
-        info[swap] = info[swap][:, _SWAP6][:, :, _SWAP6]
+        info[swap] = swap_matrix(info[swap])
     rows, cols = np.triu_indices(k)
     return info[:, rows, cols]
 
@@ -577,78 +577,6 @@ def _components_note(labels: np.ndarray, vid: np.ndarray, fixed: tuple[int, ...]
     return (f"the graph is disconnected: {count.size} components ({shown}{more}); "
             "gauge: one pose per component is held fixed (PoseGraph.gauge_vertices: its FIX vertex, "
             "else its first vertex)")
-
-
-# ---------------------------------------------------- poses from the edges ---
-
-
-def compose_from_edges(known: np.ndarray, n: int, edge_i: np.ndarray, edge_j: np.ndarray,
-                       measured: np.ndarray) -> np.ndarray:
-    """Poses (n, d+1, d+1): the first ``len(known)`` given, the others composed along a spanning tree.
-
-    The tree is the minimum spanning tree with the edges weighted by their
-    position in the file, with the given vertices merged into one root (found
-    by batched Boruvka rounds); a component without a given vertex is rooted
-    at its first vertex, at the identity.  The compositions ``T_j = T_i Z``
-    (or ``T_i = T_j Z^-1``) are done by batched pointer jumping.
-    """
-    k, m = known.shape[0], edge_i.size
-    size = measured.shape[-1] if m else known.shape[-1]
-    comp = np.arange(n, dtype=np.intp)
-    comp[:k] = 0
-    comp[k:] = np.arange(1 if k else 0, n - k + (1 if k else 0))
-    chosen = np.zeros(m, dtype=bool)
-    edges = np.arange(m)
-    while m:
-        ci, cj = comp[edge_i], comp[edge_j]
-        cross = ci != cj
-        if not cross.any():
-            break
-        best = np.full(int(comp.max()) + 1, m)
-        np.minimum.at(best, ci[cross], edges[cross])
-        np.minimum.at(best, cj[cross], edges[cross])
-        pick = np.unique(best[best < m])
-        chosen[pick] = True
-        comp = connected_components(best.size, comp[edge_i[pick]], comp[edge_j[pick]])[comp]
-
-    parent = np.arange(n, dtype=np.intp)
-    rel = np.broadcast_to(np.eye(size), (n, size, size)).copy()
-    adjacency: list[list[tuple[int, int]]] = [[] for _ in range(n)]
-    for e in np.nonzero(chosen)[0].tolist():
-        a, b = int(edge_i[e]), int(edge_j[e])
-        adjacency[a].append((b, e))
-        adjacency[b].append((a, ~e))
-    seen = np.zeros(n, dtype=bool)
-    forward, backward, fchild, bchild = [], [], [], []
-    for root in range(n):  # the given vertices first, then each remaining component's first vertex
-        if seen[root]:
-            continue
-        seen[root] = True
-        stack = [root]
-        while stack:
-            v = stack.pop()
-            for w, e in adjacency[v]:
-                if not seen[w]:
-                    seen[w] = True
-                    parent[w] = v
-                    (forward if e >= 0 else backward).append(e if e >= 0 else ~e)
-                    (fchild if e >= 0 else bchild).append(w)
-                    stack.append(w)
-    if fchild:
-        rel[fchild] = measured[forward]
-    if bchild:
-        rel[bchild] = rot.inverse(measured[backward])
-    anc = parent
-    while True:  # pointer jumping: rel[v] becomes the pose of v relative to its root
-        todo = np.nonzero(anc[anc] != anc)[0]
-        if not todo.size:
-            break
-        up = anc[todo]
-        rel[todo] = rel[up] @ rel[todo]
-        anc[todo] = anc[up]
-    base = np.broadcast_to(np.eye(size), (n, size, size)).copy()
-    base[:k] = known
-    return base[anc] @ rel
 
 
 # ------------------------------------------------------------------ writing ---

@@ -54,7 +54,8 @@ from decimal import Decimal
 import numpy as np
 
 from ..errors import InputError, InputWarning, warn
-from . import _rotations as rot
+from ..lie import rotations as rot
+from ..trajectory.model import Trajectory
 from .atomic import write_bytes
 from .text import Source, load_text, split_lines
 
@@ -87,64 +88,6 @@ _EUROC_MIN = 8
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?|nan|inf|infinity)\Z", re.I | re.A)
 EUROC_HEADER = "#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z []"
 
-
-
-@dataclass(frozen=True)
-class Trajectory:
-    """A timed sequence of poses, with what a writer needs for an exact round trip.
-
-    Attributes:
-        timestamps: (n,) seconds, strictly increasing.
-        poses: (n, 4, 4) T_world_body.
-        format: the format read ('tum', 'kitti', 'euroc', 'g2o'), the default one to write.
-        source: where it came from, for messages.
-        lines: (n,) 1-based line of each pose in the source (0: none).
-        stamps_ns: (n,) int64 nanoseconds when the file has them (EuRoC), else None.
-        params: (n, k) the pose numbers as read (TUM/EuRoC ``[tx ty tz qx qy qz qw]``,
-            KITTI the 12 numbers; NaN rows where a pose was made, e.g. merged), or None.
-        columns: (n, c) EuRoC columns after the quaternion, as read, or None.
-        extra: comment and header lines kept verbatim, (line, text).
-        graph: the g2o graph the poses came from (its edges and other lines are kept), or None.
-        timed: False when the times were made from the index (KITTI or g2o without a side file).
-        warnings: one-line messages about changes made while reading.
-    """
-
-    timestamps: np.ndarray
-    poses: np.ndarray
-    format: str
-    source: str = "<memory>"
-    lines: np.ndarray | None = field(default=None, repr=False)
-    stamps_ns: np.ndarray | None = field(default=None, repr=False)
-    params: np.ndarray | None = field(default=None, repr=False)
-    columns: np.ndarray | None = field(default=None, repr=False)
-    extra: tuple[tuple[int, str], ...] = ()
-    graph: object | None = field(default=None, repr=False)
-    timed: bool = True
-    warnings: tuple[str, ...] = ()
-
-    def __len__(self) -> int:
-        return int(self.poses.shape[0])
-
-    def line_of(self, k: int) -> int | None:
-        """1-based source line of pose k, or None."""
-        if self.lines is None or not 0 <= k < len(self.lines) or self.lines[k] <= 0:
-            return None
-        return int(self.lines[k])
-
-    def with_poses(self, poses: np.ndarray) -> "Trajectory":
-        """The same trajectory (times, lines, kept lines and columns) with other poses."""
-        poses = np.asarray(poses, dtype=float)
-        if poses.shape != self.poses.shape:
-            raise ValueError(f"poses must have shape {self.poses.shape}, got {poses.shape}")
-        return replace(self, poses=poses)
-
-    def resampled(self, timestamps: np.ndarray, poses: np.ndarray, stamps_ns: np.ndarray | None = None) -> "Trajectory":
-        """A trajectory at other times: kept comment lines go first, per-pose extras are dropped."""
-        return Trajectory(
-            timestamps=np.asarray(timestamps, dtype=float), poses=np.asarray(poses, dtype=float), format=self.format,
-            source=self.source, lines=None, stamps_ns=stamps_ns, params=None, columns=None,
-            extra=tuple((0, text) for _, text in self.extra if self.format != "g2o"), graph=None, timed=True,
-        )  # fmt: skip
 
 
 # ------------------------------------------------------------------ reading ---
@@ -304,7 +247,7 @@ def _parse_kitti(name, plines, data, extra, times, rate) -> Trajectory:
     lines = np.asarray(data, dtype=np.intp) + 1
     m = arr.reshape(-1, 3, 4)
     c, notes = _project_rotations(name, lines, m[:, :, :3])
-    poses = rot.pose3(c, m[:, :, 3])
+    poses = rot.homogeneous(c, m[:, :, 3])
     t, timed = _side_times(name, len(data), times, rate)
     if not timed:
         notes.append(f"{name}: no timestamps file: times are the pose index / {rate:g} Hz")
@@ -414,7 +357,7 @@ def _quaternion_poses(name: str, lines: np.ndarray, t: np.ndarray, q_xyzw: np.nd
     if off.size:
         notes.append(f"{name}: {off.size} quaternions were off unit norm by more than {QUAT_WARN:g} "
                      f"(up to {dev[off].max():.3g}, first at line {lines[off[0]]}); normalised")
-    return rot.pose3(rot.quaternion_to_matrix(q), t), _warn_all(notes)
+    return rot.homogeneous(rot.quaternion_to_matrix(q), t), _warn_all(notes)
 
 
 def _project_rotations(name: str, lines: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, list[str]]:
@@ -430,8 +373,7 @@ def _project_rotations(name: str, lines: np.ndarray, c: np.ndarray) -> tuple[np.
     out = c.copy()
     fix = np.nonzero(dev > _EXACT)[0]
     if fix.size:
-        u, _, vt = np.linalg.svd(c[fix])
-        out[fix] = u @ vt
+        out[fix] = rot.nearest_rotation(c[fix])
     notes = []
     off = np.nonzero(dev > ROT_WARN)[0]
     if off.size:
@@ -524,12 +466,11 @@ def _unchanged(traj: Trajectory, fmt: str) -> np.ndarray:
             gram = np.swapaxes(c, 1, 2) @ c
             fix = np.nonzero(ok & (np.abs(gram - np.eye(3)).max(axis=(1, 2)) > _EXACT))[0]
             if fix.size:
-                u, _, vt = np.linalg.svd(c[fix])
-                c[fix] = u @ vt
-            again = rot.pose3(c, m[:, :, 3])
+                c[fix] = rot.nearest_rotation(c[fix])
+            again = rot.homogeneous(c, m[:, :, 3])
         else:
             q, _ = rot.normalise_quaternion(p[:, 3:7])
-            again = rot.pose3(rot.quaternion_to_matrix(q), p[:, :3])
+            again = rot.homogeneous(rot.quaternion_to_matrix(q), p[:, :3])
     return ok & (again == traj.poses).all(axis=(1, 2))
 
 

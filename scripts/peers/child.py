@@ -24,8 +24,8 @@ _IMPORTS = {
     "ceres": "pyceres",
     "mrob": "mrob",
     "gtsam": "gtsam",
-    "posegraph": "posegraph.solve",
-    "posegraph-file": "posegraph.solve",
+    "posegraph": "posegraph.optimizer",
+    "posegraph-file": "posegraph.optimizer",
 }
 
 

@@ -373,7 +373,7 @@ def _graph_from_arrays(data: dict):
 def run_gtsam(data: dict, max_iters: int = MAX_ITERS) -> dict:
     import gtsam
 
-    from posegraph.gtsam_graph import from_values, to_gtsam
+    from posegraph.bridge import from_values, to_gtsam
 
     graph = _graph_from_arrays(data)
     t0 = time.perf_counter()
@@ -400,9 +400,9 @@ def run_gtsam(data: dict, max_iters: int = MAX_ITERS) -> dict:
 
 
 def run_posegraph(data: dict, init: str = "auto", dataset: str | None = None) -> dict:
-    """posegraph.solve on the dataset as posegraph loads it (or on the arrays, without a name)."""
-    from posegraph import datasets
-    from posegraph.solve import solve
+    """posegraph.optimizer on the dataset as posegraph loads it (or on the arrays, without a name)."""
+    from posegraph.io import datasets
+    from posegraph.optimizer import solve
 
     graph = datasets.load(dataset) if dataset else _graph_from_arrays(data)
     r = solve(graph, backend="document" if graph.dim == 3 else "gtsam", init=init)

@@ -1,9 +1,12 @@
-"""The document backend: the sheet's batched factors in a left-perturbation Levenberg-Marquardt.
+"""posegraph's own optimiser: the sheet's batched factors in a left-perturbation Levenberg-Marquardt.
 
 Each iteration linearises every factor set in one numpy pass (whitened
 residuals (m, 6), left Jacobians (m, k, 6, 6)), writes the numbers into a
 ``gtsam.GaussianFactorGraph`` whose structure is built once (the
-JacobianFactors' A and b are updated in place through their buffers), lets
+JacobianFactors' A and b are updated in place through the buffers that
+``getA()`` / ``getb()`` return: the wrapper hands out views of the C++ matrices,
+not copies, which ``tests/test_solve.py`` checks so that a GTSAM upgrade that
+changes it fails loudly), lets
 GTSAM eliminate it (COLAMD or METIS ordering, multifrontal Cholesky), and
 retracts ``T <- exp(d^) T`` for all free poses at once.  The step control is
 GTSAM's: the same damping schedule, model-fidelity test and convergence checks
@@ -34,13 +37,17 @@ from typing import Sequence
 import gtsam
 import numpy as np
 
-from factors.base import FactorSet
+from factors.base import FactorSet, Linearization
 from posegraph.lie import se3
 
 from .params import LMParams, converged
 from .result import Iteration, ProgressCallback, Result
 
 _UNIT6 = gtsam.noiseModel.Unit.Create(6)
+CHARTS = ("left", "right")
+ORDERINGS = {"colamd": "ColamdGaussianFactorGraph", "metis": "MetisGaussianFactorGraph", "natural": "NaturalGaussianFactorGraph"}
+
+__all__ = ["LevenbergMarquardt", "CHARTS", "ORDERINGS"]
 
 
 @dataclass
@@ -103,6 +110,15 @@ def _plan(factor_set: FactorSet, variable: np.ndarray) -> list[_Group]:
     return groups
 
 
+def _blocks(group: _Group, rows: np.ndarray) -> list[np.ndarray]:
+    """Per-JacobianFactor blocks of a group's (g, 6, w) Jacobian or (g, 6) residual rows:
+    one row block each, or the stacked rows of the factors that share one JacobianFactor."""
+    if len(group.a_views) == len(group.rows):
+        return list(rows)
+    bounds = group.bounds.tolist()
+    return [rows[lo:hi].reshape((hi - lo) * rows.shape[1], *rows.shape[2:]) for lo, hi in zip(bounds[:-1], bounds[1:])]
+
+
 def _jacobian_factor(keys: np.ndarray, height: int) -> "gtsam.JacobianFactor":
     """A zero JacobianFactor of ``height`` rows on 6-dimensional variables ``keys``."""
     unit = _UNIT6 if height == 6 else gtsam.noiseModel.Unit.Create(height)
@@ -125,8 +141,16 @@ def _jacobian_factor(keys: np.ndarray, height: int) -> "gtsam.JacobianFactor":
     return gtsam.JacobianFactor(graph, ordering)
 
 
-class DocumentLM:
-    """Levenberg-Marquardt over poses (n, 4, 4) for a list of batched factor sets."""
+class LevenbergMarquardt:
+    """Levenberg-Marquardt over poses (n, 4, 4) for a list of batched factor sets.
+
+    ``run()`` optimises from the given poses.  The pieces of an iteration are
+    public for callers that ask other questions of the same linear system (the
+    smoother's risk estimate): ``linearize``, ``step``, ``jacobian_times``,
+    ``retract``, ``cost`` and ``set_factors``.  Their poses are in the world
+    frame; a step ``delta`` (n_free, 6) is in the solver's chart and working
+    frame, to be handed back to ``retract`` or ``jacobian_times``.
+    """
 
     def __init__(
         self,
@@ -136,57 +160,93 @@ class DocumentLM:
         params: LMParams = LMParams(),
         chart: str = "left",
     ) -> None:
-        if chart not in ("left", "right"):
-            raise ValueError(f"unknown chart {chart!r}: expected left or right")
+        if chart not in CHARTS:
+            raise ValueError(f"unknown chart {chart!r}: expected one of {', '.join(CHARTS)}")
         self.chart = chart
         self.params = params
-        self.given = np.array(poses, dtype=float)
-        n = self.given.shape[0]
+        self._given = np.array(poses, dtype=float)
+        n = self._given.shape[0]
         # the working frame W at the centroid (see the module docstring): poses and absolute measurements in it
-        self.frame = np.eye(4)
-        self.frame[:3, 3] = self.given[:, :3, 3].mean(axis=0) if n else 0.0
-        frame_inv = se3.inverse(self.frame)
-        self.poses = frame_inv @ self.given
-        self.factor_sets = [fs.reframed(frame_inv) for fs in factor_sets if len(fs)]
-        self.free = np.ones(n, dtype=bool)
-        self.free[list(fixed)] = False
-        self.variable = np.full(n, -1, dtype=np.int64)
-        self.variable[self.free] = np.arange(int(self.free.sum()))
-        self.n_free = int(self.free.sum())
-        self.plans = [_plan(fs, self.variable) for fs in self.factor_sets]
-        self.graph = gtsam.GaussianFactorGraph()
-        for plan in self.plans:
+        self._frame = np.eye(4)
+        self._frame[:3, 3] = self._given[:, :3, 3].mean(axis=0) if n else 0.0
+        self._frame_inv = se3.inverse(self._frame)
+        self._poses = self._frame_inv @ self._given
+        self._factor_sets = [fs.reframed(self._frame_inv) for fs in factor_sets]
+        self._free = np.ones(n, dtype=bool)
+        self._free[list(fixed)] = False
+        variable = np.full(n, -1, dtype=np.int64)
+        variable[self._free] = np.arange(int(self._free.sum()))
+        self.n_free = int(self._free.sum())
+        self._plans = [_plan(fs, variable) if len(fs) else [] for fs in self._factor_sets]
+        self._graph = gtsam.GaussianFactorGraph()
+        for plan in self._plans:
             for group in plan:
                 for f in group.factors:
-                    self.graph.push_back(f)  # shares the factor (add would copy it)
-        self.damping = []
-        self.damping_views = []
+                    self._graph.push_back(f)  # shares the factor (add would copy it)
+        self._damping_views = []
+        self._damping = []
         for key in range(self.n_free):
             f = gtsam.JacobianFactor(key, np.zeros((6, 6)), np.zeros(6), _UNIT6)
-            self.damping.append(f)
-            self.damping_views.append(f.getA())
-            self.graph.push_back(f)
+            self._damping.append(f)
+            self._damping_views.append(f.getA())
+            self._graph.push_back(f)
         self._damping_lambda = None
-        self.ordering = self._ordering()  # with the damping factors: every free pose is in it
+        self._ordering = self._make_ordering()  # with the damping factors: every free pose is in it
+        self._lins: list[Linearization] = []
 
-    def _ordering(self) -> "gtsam.Ordering":
+    def _make_ordering(self) -> "gtsam.Ordering":
         kind = self.params.ordering.lower()
-        if kind == "colamd":
-            return gtsam.Ordering.ColamdGaussianFactorGraph(self.graph)
-        if kind == "metis":
-            return gtsam.Ordering.MetisGaussianFactorGraph(self.graph)
-        if kind == "natural":
-            return gtsam.Ordering.NaturalGaussianFactorGraph(self.graph)
-        raise ValueError(f"unknown ordering {self.params.ordering!r}: expected colamd, metis or natural")
+        if kind not in ORDERINGS:
+            raise ValueError(f"unknown ordering {self.params.ordering!r}: expected one of {', '.join(ORDERINGS)}")
+        return getattr(gtsam.Ordering, ORDERINGS[kind])(self._graph)
 
-    # -- the pieces of one iteration -----------------------------------------
+    # -- the public pieces (world-frame poses) -------------------------------
     def cost(self, poses: np.ndarray) -> float:
-        return float(sum(fs.cost(poses) for fs in self.factor_sets))
+        """Total cost of every factor set at poses (n, 4, 4)."""
+        return self._cost(self._frame_inv @ poses)
 
-    def linearize(self, poses: np.ndarray) -> list:
+    def linearize(self, poses: np.ndarray) -> list[Linearization]:
+        """Linearise every factor set at poses (n, 4, 4), in the solver's chart and working frame;
+        the system is kept for ``step``."""
+        return self._linearize(self._frame_inv @ poses)
+
+    def step(self, rhs: Sequence[np.ndarray] | None = None, damping: float = 0.0) -> np.ndarray | None:
+        """The least-squares step (n_free, 6) of the last ``linearize``: ``rhs`` one whitened
+        (m, 6) array per factor set (default ``-residual``, the Gauss-Newton step), ``damping``
+        the LM lambda.  None when the system is indeterminate."""
+        if rhs is not None:
+            self._write_rhs(rhs)
+        step = self._solve(damping)
+        if rhs is not None:
+            self._write_rhs([-lin.residual for lin in self._lins])
+        return step
+
+    def jacobian_times(self, lin: Linearization, delta: np.ndarray) -> np.ndarray:
+        """H d (m, 6) of one linearised factor set for a step ``delta`` (n_free, 6)."""
+        full = np.zeros((self._free.size, 6))
+        full[self._free] = delta
+        return np.einsum("mkij,mkj->mi", lin.jacobians, full[lin.keys])
+
+    def retract(self, poses: np.ndarray, delta: np.ndarray) -> np.ndarray:
+        """The poses (n, 4, 4) moved by the step ``delta`` (n_free, 6)."""
+        return self._frame @ self._retract(self._frame_inv @ poses, delta)
+
+    def set_factors(self, index: int, factor_set: FactorSet) -> None:
+        """Replace factor set ``index`` by one on the same poses (the same factors with other
+        weights, say), keeping the solver's structure: no new JacobianFactors, no new ordering."""
+        old = self._factor_sets[index]
+        if factor_set.keys.shape != old.keys.shape or not np.array_equal(factor_set.keys, old.keys):
+            raise ValueError("the new factor set must touch the same poses as the one it replaces")
+        self._factor_sets[index] = factor_set.reframed(self._frame_inv)
+
+    # -- the same in the working frame ---------------------------------------
+    def _cost(self, poses: np.ndarray) -> float:
+        return float(sum(fs.cost(poses) for fs in self._factor_sets))
+
+    def _linearize(self, poses: np.ndarray) -> list[Linearization]:
         """Write the whitened system at ``poses`` into the graph's buffers; return the linearisations."""
         lins = []
-        for fs, plan in zip(self.factor_sets, self.plans):
+        for fs, plan in zip(self._factor_sets, self._plans):
             lin = fs.linearize(poses)
             if self.chart == "right":  # H_right = H_left Ad(T) for each touched pose
                 lin = replace(lin, jacobians=lin.jacobians @ se3.adjoint(poses[lin.keys]))
@@ -197,86 +257,62 @@ class DocumentLM:
                     a = np.swapaxes(h, 1, 2).reshape(len(group.rows), 6, -1)
                 else:
                     a = np.einsum("gsq,gsij->giqj", group.select, h).reshape(len(group.rows), 6, -1)
-                b = -lin.residual[group.rows]
-                if len(group.a_views) == len(group.rows):
-                    for a_view, b_view, a_f, b_f in zip(group.a_views, group.b_views, a, b):
-                        a_view[...] = a_f
-                        b_view[...] = b_f
-                else:
-                    width = a.shape[-1]
-                    bounds = group.bounds.tolist()
-                    for a_view, b_view, lo, hi in zip(group.a_views, group.b_views, bounds[:-1], bounds[1:]):
-                        a_view[...] = a[lo:hi].reshape(-1, width)
-                        b_view[...] = b[lo:hi].reshape(-1)
+                for a_view, a_f in zip(group.a_views, _blocks(group, a)):
+                    a_view[...] = a_f
+        self._lins = lins
+        self._write_rhs([-lin.residual for lin in lins])
         return lins
+
+    def _write_rhs(self, rhs: Sequence[np.ndarray]) -> None:
+        for values, plan in zip(rhs, self._plans):
+            values = np.asarray(values, dtype=float)
+            for group in plan:
+                for b_view, b_f in zip(group.b_views, _blocks(group, values[group.rows])):
+                    b_view[...] = b_f
 
     def _set_damping(self, lam: float) -> None:
         if lam != self._damping_lambda:
             block = np.sqrt(lam) * np.eye(6)
-            for view in self.damping_views:
+            for view in self._damping_views:
                 view[...] = block
             self._damping_lambda = lam
 
-    def solve_step(self, lam: float) -> np.ndarray | None:
+    def _solve(self, lam: float) -> np.ndarray | None:
         """The damped step (n_free, 6), or None when the system is indeterminate."""
         self._set_damping(lam)
         try:
-            delta = self.graph.optimize(self.ordering)
+            delta = self._graph.optimize(self._ordering)
         except RuntimeError as exc:  # GTSAM's IndeterminantLinearSystemException
             if "ndetermina" in str(exc):
                 return None
             raise
         return delta.vector().reshape(self.n_free, 6)
 
-    def replace_factor_set(self, index: int, factor_set: FactorSet) -> None:
-        """Swap factor set ``index`` for another on the same poses (e.g. the same factors with other
-        weights), keeping the solver's structure: no new JacobianFactors, no new ordering."""
-        old = self.factor_sets[index]
-        if factor_set.keys.shape != old.keys.shape or not np.array_equal(factor_set.keys, old.keys):
-            raise ValueError("the new factor set must touch the same poses as the one it replaces")
-        self.factor_sets[index] = factor_set.reframed(se3.inverse(self.frame))
-
-    def solve_for(self, rhs: Sequence[np.ndarray]) -> np.ndarray | None:
-        """The undamped least-squares step (n_free, 6) for other right-hand sides, at the last
-        ``linearize``: one whitened (m, 6) array per factor set (``-residual`` gives the
-        Gauss-Newton step).  For questions about the linearised solution, e.g. the trace of
-        its hat matrix by random probes.  None when the system is indeterminate."""
-        for values, plan in zip(rhs, self.plans):
-            for group in plan:
-                b = np.asarray(values, dtype=float)[group.rows]
-                bounds = group.bounds.tolist()
-                for b_view, lo, hi in zip(group.b_views, bounds[:-1], bounds[1:]):
-                    b_view[...] = b[lo:hi].reshape(-1)
-        return self.solve_step(0.0)
-
-    def linearized_decrease(self, lins: list, delta: np.ndarray) -> tuple[float, float]:
+    def _linearized_decrease(self, lins: list[Linearization], delta: np.ndarray) -> tuple[float, float]:
         """(old, old - new) of the linearised cost 0.5 |r + H d|^2 over all factors."""
-        full = np.zeros((self.poses.shape[0], 6))
-        full[self.free] = delta
         old = new = 0.0
         for lin in lins:
-            hd = np.einsum("mkij,mkj->mi", lin.jacobians, full[lin.keys])
             r = lin.residual
             old += 0.5 * float(np.einsum("mi,mi->", r, r))
-            rn = r + hd
+            rn = r + self.jacobian_times(lin, delta)
             new += 0.5 * float(np.einsum("mi,mi->", rn, rn))
         return old, old - new
 
-    def retract(self, poses: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    def _retract(self, poses: np.ndarray, delta: np.ndarray) -> np.ndarray:
         """T <- exp(d^) T (left chart) or T exp(d^) (right chart) for every free pose."""
         out = poses.copy()
         if self.chart == "left":
-            out[self.free] = se3.exp(delta) @ poses[self.free]
+            out[self._free] = se3.exp(delta) @ poses[self._free]
         else:
-            out[self.free] = poses[self.free] @ se3.exp(delta)
+            out[self._free] = poses[self._free] @ se3.exp(delta)
         return out
 
     # -- the loop ------------------------------------------------------------
     def run(self, progress: ProgressCallback | None = None) -> Result:
         p = self.params
         start = time.perf_counter()
-        poses = self.poses
-        cost = initial_cost = self.cost(poses)
+        poses = self._poses
+        cost = initial_cost = self._cost(poses)
         if not np.isfinite(cost):
             raise FloatingPointError(f"the cost at the start is not finite ({cost})")
         lam = p.lambda_initial
@@ -291,17 +327,17 @@ class DocumentLM:
         iterations = 0
         try:
             while iterations < p.max_iters and termination == "max iterations":
-                lins = self.linearize(poses)
+                lins = self._linearize(poses)
                 accepted = stop_search = False
                 new_cost, step_norm, new_poses = cost, 0.0, poses
                 while True:
-                    delta = self.solve_step(lam)
+                    delta = self._solve(lam)
                     fidelity = 0.0
                     if delta is not None:
-                        old_lin, lin_decrease = self.linearized_decrease(lins, delta)
+                        old_lin, lin_decrease = self._linearized_decrease(lins, delta)
                         if lin_decrease >= 0:
-                            trial = self.retract(poses, delta)
-                            trial_cost = self.cost(trial)
+                            trial = self._retract(poses, delta)
+                            trial_cost = self._cost(trial)
                             change = cost - trial_cost
                             if lin_decrease > np.finfo(float).eps * old_lin:
                                 fidelity = change / lin_decrease
@@ -335,16 +371,6 @@ class DocumentLM:
                     break
         except KeyboardInterrupt:
             termination = "interrupted"
-        out = self.frame @ poses
-        out[~self.free] = self.given[~self.free]
-        return Result(
-            poses=out,
-            initial_cost=initial_cost,
-            final_cost=cost,
-            iterations=iterations,
-            time_s=time.perf_counter() - start,
-            termination=termination,
-            history=tuple(history),
-            backend="document",
-            init="",
-        )
+        out = self._frame @ poses
+        out[~self._free] = self._given[~self._free]
+        return Result.from_history(out, history, termination, time.perf_counter() - start, "posegraph")

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -26,7 +26,7 @@ class Iteration:
 
 @dataclass(frozen=True)
 class Result:
-    """The outcome of ``posegraph.solve``.
+    """The outcome of ``posegraph.optimizer``.
 
     Attributes:
         poses: optimised poses, (n, 4, 4) or (n, 3, 3) for 2D.
@@ -54,6 +54,20 @@ class Result:
     init_time_s: float = 0.0
     file_cost: float | None = None
     notes: tuple[str, ...] = field(default=())
+
+    @classmethod
+    def from_history(
+        cls, poses: np.ndarray, history: Sequence[Iteration], termination: str, time_s: float, backend: str
+    ) -> "Result":
+        """A backend's result: the costs and the iteration count read from the history."""
+        return cls(poses=poses, initial_cost=history[0].cost, final_cost=history[-1].cost,
+                   iterations=history[-1].iteration, time_s=time_s, termination=termination,
+                   history=tuple(history), backend=backend, init="")  # fmt: skip
+
+    @classmethod
+    def unchanged(cls, poses: np.ndarray, cost: float, termination: str) -> "Result":
+        """A run that did not move the poses (every pose fixed, say)."""
+        return cls.from_history(poses, [Iteration(0, cost, 0.0, 0.0, 0.0)], termination, 0.0, "")
 
     @property
     def improved(self) -> bool:

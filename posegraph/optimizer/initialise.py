@@ -21,7 +21,8 @@ from __future__ import annotations
 import gtsam
 import numpy as np
 
-from posegraph.graph import PoseGraph
+from posegraph.graph import PoseGraph, compose_from_edges
+from posegraph.lie.rotations import nearest_rotation
 
 
 def _solve_linear(
@@ -58,14 +59,6 @@ def _solve_linear(
     return x
 
 
-def project_to_rotations(m: np.ndarray) -> np.ndarray:
-    """Nearest rotation matrices (Frobenius) to m (..., d, d), by SVD with the determinant fixed."""
-    u, _, vt = np.linalg.svd(m)
-    det = np.linalg.det(u @ vt)
-    u[..., :, -1] *= det[..., None]
-    return u @ vt
-
-
 def rotation_weights(graph: PoseGraph) -> np.ndarray:
     """kappa_k = dof / (2 tr(Sigma_R,k)) per edge (m,)."""
     d = graph.dim
@@ -91,7 +84,7 @@ def chordal(graph: PoseGraph, anchors: np.ndarray | None = None) -> np.ndarray:
     a_j = w * np.broadcast_to(np.eye(d * d), a_i.shape)
     known = graph.poses[:, :d, :d].reshape(n, d * d)
     r = _solve_linear(n, d * d, free, known, i, j, a_i, np.ascontiguousarray(a_j), np.zeros((len(i), d * d)))
-    rotations = project_to_rotations(r.reshape(n, d, d))
+    rotations = nearest_rotation(r.reshape(n, d, d))
     rotations[~free] = graph.poses[~free, :d, :d]
 
     trans_info = graph.information[:, :d, :d]
@@ -115,8 +108,6 @@ def spanning_tree(graph: PoseGraph, gauge: np.ndarray) -> np.ndarray:
     the earliest edges reaching it from them.  On a graph without loop closures
     this is the optimum.
     """
-    from posegraph.io.g2o import compose_from_edges
-
     n = graph.num_vertices
     gauge = np.asarray(gauge, dtype=np.intp)
     order = np.concatenate([gauge, np.setdiff1d(np.arange(n), gauge)])  # the gauge first: compose's known poses

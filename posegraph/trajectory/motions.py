@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .lie import so3
+from ..lie import so3
 
 __all__ = ["handheld", "car", "add_noise", "MOTIONS"]
 

@@ -14,17 +14,17 @@ from __future__ import annotations
 import gtsam
 import numpy as np
 
-from .graph import PoseGraph
+from posegraph.graph import PoseGraph
+from posegraph.lie.charts import swap_matrix
+
+from .factors import robust_estimator
 
 __all__ = ["to_gtsam", "to_values", "from_values", "gtsam_information", "gtsam_cost"]
-
-_SWAP6 = np.array([3, 4, 5, 0, 1, 2])
-
 
 def gtsam_information(graph: PoseGraph) -> np.ndarray:
     """(m, k, k) information matrices in GTSAM's tangent order."""
     if graph.dim == 3:
-        return graph.information[:, _SWAP6][:, :, _SWAP6]
+        return swap_matrix(graph.information)
     return np.asarray(graph.information)
 
 
@@ -67,7 +67,7 @@ def to_gtsam(graph: PoseGraph, loss=None) -> tuple[gtsam.NonlinearFactorGraph, g
     keys_i = ids[graph.edge_i].tolist()
     keys_j = ids[graph.edge_j].tolist()
     info = gtsam_information(graph)
-    estimator = None if loss is None else loss.to_gtsam()
+    estimator = None if loss is None else robust_estimator(loss)
     if graph.dim == 3:
         for a, b, z, w in zip(keys_i, keys_j, graph.measured, info):
             factors.add(gtsam.BetweenFactorPose3(a, b, gtsam.Pose3(z), _noise(w, estimator)))

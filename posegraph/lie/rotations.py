@@ -1,4 +1,4 @@
-"""Batched conversions between file parameters and homogeneous poses (numpy only).
+"""Rotation parametrisations and homogeneous-matrix helpers, batched (numpy only).
 
 Quaternions are ``(..., 4)`` in g2o's order ``[qx, qy, qz, qw]``; roll-pitch-yaw
 is ``(..., 3)`` ``[roll, pitch, yaw]`` with ``C = Rz(yaw) Ry(pitch) Rx(roll)``
@@ -20,10 +20,11 @@ __all__ = [
     "matrix_to_quaternion",
     "rpy_to_matrix",
     "matrix_to_rpy",
-    "pose3",
+    "homogeneous",
+    "homogeneous_inverse",
+    "nearest_rotation",
     "se2_to_matrix",
     "matrix_to_se2",
-    "inverse",
 ]
 
 
@@ -114,13 +115,22 @@ def matrix_to_rpy(c: np.ndarray) -> np.ndarray:
     return np.stack([roll, pitch, yaw], axis=-1)
 
 
-def pose3(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
-    """Homogeneous poses (..., 4, 4) from rotations (..., 3, 3) and translations (..., 3)."""
-    out = np.zeros(rotation.shape[:-2] + (4, 4))
-    out[..., :3, :3] = rotation
-    out[..., :3, 3] = translation
-    out[..., 3, 3] = 1.0
+def homogeneous(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
+    """Homogeneous poses (..., d+1, d+1) from rotations (..., d, d) and translations (..., d); batch axes broadcast."""
+    rotation, translation = np.asarray(rotation, dtype=float), np.asarray(translation, dtype=float)
+    d = rotation.shape[-1]
+    out = np.zeros(np.broadcast_shapes(rotation.shape[:-2], translation.shape[:-1]) + (d + 1, d + 1))
+    out[..., :d, :d] = rotation
+    out[..., :d, d] = translation
+    out[..., d, d] = 1.0
     return out
+
+
+def nearest_rotation(m: np.ndarray) -> np.ndarray:
+    """Nearest rotation matrices (Frobenius) to m (..., d, d), by SVD with the determinant fixed to +1."""
+    u, _, vt = np.linalg.svd(m)
+    u[..., :, -1] *= np.sign(np.linalg.det(u @ vt))[..., None]
+    return u @ vt
 
 
 def se2_to_matrix(p: np.ndarray) -> np.ndarray:
@@ -142,7 +152,7 @@ def matrix_to_se2(t: np.ndarray) -> np.ndarray:
     return np.stack([t[..., 0, 2], t[..., 1, 2], np.arctan2(t[..., 1, 0], t[..., 0, 0])], axis=-1)
 
 
-def inverse(t: np.ndarray) -> np.ndarray:
+def homogeneous_inverse(t: np.ndarray) -> np.ndarray:
     """Inverses of homogeneous poses (..., d+1, d+1): [[C^T, -C^T r], [0, 1]]."""
     d = t.shape[-1] - 1
     ct = np.swapaxes(t[..., :d, :d], -1, -2)

@@ -26,8 +26,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import InputError
-from .graph import PoseGraph
+from ..errors import InputError
+from ..graph import PoseGraph
 
 __all__ = ["Dataset", "DATASETS", "data_dir", "gtsam_data_dir", "resolve", "list_datasets", "load", "info"]
 
@@ -99,11 +99,11 @@ _POSE_TAGS = {"VERTEX_SE3:QUAT": 3, "EDGE_SE3:QUAT": 3, "VERTEX3": 3, "EDGE3": 3
 def data_dir() -> Path:
     """The folder of the bundled files: ``posegraph/_datasets`` (wheel, or a link in a
     checkout) or, failing that, the checkout's ``datasets/``."""
-    here = Path(__file__).resolve().parent
-    for candidate in (here / "_datasets", here.parent / "datasets"):
+    package = Path(__file__).resolve().parent.parent
+    for candidate in (package / "_datasets", package.parent / "datasets"):
         if (candidate / "README.md").is_file():
             return candidate
-    return here / "_datasets"
+    return package / "_datasets"
 
 
 def gtsam_data_dir() -> Path:
@@ -143,7 +143,7 @@ def resolve(name_or_path: str | os.PathLike) -> Path:
         return found
     names = ", ".join(DATASETS)
     raise InputError(text, None, f"no such file or dataset; bundled: {names}; "
-                                 "GTSAM examples as gtsam:NAME (see posegraph.datasets.list_datasets)")
+                                 "GTSAM examples as gtsam:NAME (see posegraph.io.datasets.list_datasets)")
 
 
 def info(name: str) -> Dataset:
@@ -196,7 +196,7 @@ def list_datasets(include_gtsam: bool = False) -> list[Dataset]:
 
 def load(name_or_path: str | os.PathLike, **kwargs) -> PoseGraph:
     """Read a dataset by name or path into a PoseGraph (keywords go to ``read_g2o``)."""
-    from .io.g2o import read_g2o
+    from .g2o import read_g2o
 
     path = resolve(name_or_path)
     label = os.fspath(name_or_path)

@@ -33,7 +33,7 @@ the ``Q`` of least risk, summed over the pieces, wins.  The body-frame paths:
   lightly smoothed rotation, so that rotation noise does not show up as
   sideways motion (``|p_{k+1} - p_k| x`` the rotation error) and a heavily
   smoothed one does not remove real pitching or rolling from the body path.
-  (``posegraph.smooth.smoother`` later tries the translation PSDs again along
+  (``posegraph.smoothing.smoother`` later tries the translation PSDs again along
   the smoothed trajectory's own rotations.)
 
 Each PSD is then kept within 1e-4 of the largest of its group (translation,

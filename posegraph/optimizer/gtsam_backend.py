@@ -3,7 +3,7 @@
 ``gtsam``: GTSAM's built-in ``BetweenFactorPose3`` / ``BetweenFactorPose2``
 (robust noise models when a loss is given).  ``gtsam-custom``: the sheet's
 factors wrapped as ``gtsam.CustomFactor`` (3D only), to cross-check the
-document backend and to show what per-factor Python costs inside GTSAM.
+posegraph backend and to show what per-factor Python costs inside GTSAM.
 
 The gauge is fixed by a tight ``PriorFactor`` (sigma 1e-6) on each gauge
 vertex; it is zero at the start and, the cost being gauge invariant, zero at
@@ -22,12 +22,15 @@ import time
 import gtsam
 import numpy as np
 
-from factors import BetweenFactors
+from typing import Sequence
+
+from factors import FactorSet
 from factors.loss import RobustLoss
+from posegraph.bridge import custom_factors, from_values, to_gtsam, to_values
 from posegraph.graph import PoseGraph
-from posegraph.gtsam_graph import from_values, to_gtsam, to_values
 
 from .params import LMParams, converged
+from .problem import between_factors
 from .result import Iteration, ProgressCallback, Result
 
 OPTIMIZERS = ("lm", "gn", "dogleg", "gnc")
@@ -35,17 +38,13 @@ GAUGE_SIGMA = 1e-6
 GNC_INLIER_PROBABILITY = 0.99  # GNC's inlier threshold: the chi-square quantile of each edge's dimension
 
 
-def custom_edges(graph: PoseGraph, loss: RobustLoss | None) -> gtsam.NonlinearFactorGraph:
-    """The graph's edges as the sheet's between factors through the CustomFactor adapter."""
-    if graph.dim != 3:
-        raise ValueError("the gtsam-custom backend is for 3D graphs; use --backend gtsam for 2D")
-    factors = BetweenFactors(
-        i=graph.edge_i, j=graph.edge_j, measured=graph.measured, sqrt_information=graph.sqrt_information(), loss=loss
-    )
+def custom_edges(graph: PoseGraph, factor_sets) -> gtsam.NonlinearFactorGraph:
+    """Factor sets over the graph's vertex indices as ``gtsam.CustomFactor``, keyed by vertex id."""
     ids = np.asarray(graph.ids)
     out = gtsam.NonlinearFactorGraph()
-    for f in factors.to_gtsam(key_of=lambda index: int(ids[index])):
-        out.add(f)
+    for factor_set in factor_sets:
+        for f in custom_factors(factor_set, key_of=lambda index: int(ids[index])):
+            out.add(f)
     return out
 
 
@@ -97,15 +96,20 @@ def run(
     loss: RobustLoss | None = None,
     params: LMParams = LMParams(),
     progress: ProgressCallback | None = None,
+    factors: Sequence[FactorSet] = (),
 ) -> Result:
-    """Optimise ``graph`` from its poses with GTSAM; ``backend`` is 'gtsam' or 'gtsam-custom'."""
+    """Optimise ``graph`` from its poses with GTSAM; ``backend`` is 'gtsam' or 'gtsam-custom'.
+
+    ``factors``: extra factor sets over the graph's vertex indices, as ``gtsam.CustomFactor``.
+    """
     start = time.perf_counter()
     if backend == "gtsam":
         edges, values = to_gtsam(graph, loss=loss)
     elif backend == "gtsam-custom":
-        edges, values = custom_edges(graph, loss), to_values(graph)
+        edges, values = custom_edges(graph, [between_factors(graph, loss)]), to_values(graph)
     else:
         raise ValueError(f"unknown GTSAM backend {backend!r}")
+    edges.push_back(custom_edges(graph, factors))
     full = gtsam.NonlinearFactorGraph(edges)
     full.push_back(gauge_priors(graph, values, gauge))
     ids = np.asarray(graph.ids)
@@ -168,15 +172,4 @@ def run(
         history[-1] = Iteration(last.iteration, cost, last.lambda_, last.step_norm, last.time_s)
     poses = from_values(graph, best)
     poses[gauge] = graph.poses[gauge]  # the soft gauge priors let them move by ~1e-13: hold them exactly
-    return Result(
-        poses=poses,
-        initial_cost=initial_cost,
-        final_cost=cost,
-        iterations=iterations,
-        time_s=time.perf_counter() - start,
-        termination=termination,
-        history=tuple(history),
-        backend=backend,
-        init="",
-    )
-
+    return Result.from_history(poses, history, termination, time.perf_counter() - start, backend)

@@ -12,8 +12,8 @@ import os
 
 import numpy as np
 
-from .lie import so3
-from .plots import _equal_3d, _figure, _save
+from ..lie import so3
+from .figure import equal_3d, figure, save
 
 _COLOURS = {"input": "tab:red", "smoothed": "tab:blue", "ground truth": "0.25"}
 
@@ -30,9 +30,9 @@ def plot_smoothing(
 
     ``inp``, ``out``, ``gt``: (times (n,) s, poses (n, 4, 4)), the truth already aligned
     to the estimate's frame or the estimates aligned to it (the caller's choice);
-    ``errors``: {'input': Errors, 'smoothed': Errors} from ``posegraph.metrics.evaluate``.
+    ``errors``: {'input': Errors, 'smoothed': Errors} from ``posegraph.trajectory.metrics.evaluate``.
     """
-    fig = _figure(figsize=(15, 9), dpi=100)
+    fig = figure(figsize=(15, 9), dpi=100)
     tracks = [("input", inp), ("smoothed", out)] + ([("ground truth", gt)] if gt is not None else [])
     ax = fig.add_subplot(2, 2, 1)
     for label, (_, poses) in tracks:
@@ -48,7 +48,7 @@ def plot_smoothing(
     ax3 = fig.add_subplot(2, 2, 2, projection="3d")
     for label, (_, poses) in tracks:
         ax3.plot(*poses[:, :3, 3].T, color=_COLOURS[label], lw=0.6 if label == "input" else 0.9, label=label)
-    _equal_3d(ax3, np.concatenate([poses[:, :3, 3] for _, (_, poses) in tracks]))
+    equal_3d(ax3, np.concatenate([poses[:, :3, 3] for _, (_, poses) in tracks]))
     ax3.set_title("3D view")
     ax3.set_xlabel("x [m]")
     ax3.set_ylabel("y [m]")
@@ -83,4 +83,4 @@ def plot_smoothing(
         a.grid(alpha=0.3)
         if a.get_legend_handles_labels()[0]:
             a.legend(loc="upper right", fontsize=8)
-    _save(fig, path, title)
+    save(fig, path, title)

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .graph import PoseGraph
-from .lie import se3
+from .model import PoseGraph
+from ..lie import se3
 
 SHAPES = ("sphere", "torus", "grid", "random_walk")
 

@@ -1,4 +1,4 @@
-"""Pictures of results (matplotlib, Agg, PNG): trajectories before and after, cost per iteration."""
+"""Pose-graph figures (PNG): the graph before and after, cost per iteration."""
 
 from __future__ import annotations
 
@@ -7,41 +7,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .io.atomic import atomic_path
-
-
-def _figure(**kwargs):
-    """A figure on its own Agg canvas: no pyplot, so the caller's matplotlib backend is untouched."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3d projection)
-
-    fig = Figure(**kwargs)
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _save(fig, path: str | os.PathLike, title: str) -> None:
-    """Title, layout, and the PNG written atomically."""
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
-
-
-def _positions(poses: np.ndarray) -> np.ndarray:
-    d = poses.shape[-1] - 1
-    p = poses[:, :d, d]
-    return p if d == 3 else np.concatenate([p, np.zeros((p.shape[0], 1))], axis=1)
-
-
-def _equal_3d(ax, points: np.ndarray) -> None:
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    centre, half = 0.5 * (lo + hi), 0.5 * max(float(np.max(hi - lo)), 1e-9)
-    ax.set_xlim(centre[0] - half, centre[0] + half)
-    ax.set_ylim(centre[1] - half, centre[1] + half)
-    ax.set_zlim(centre[2] - half, centre[2] + half)
+from .figure import equal_3d, figure, positions, save
 
 
 def plot_optimization(
@@ -61,15 +27,15 @@ def plot_optimization(
     ``file_cost``: the cost at the file's poses, drawn as a reference line when the start differs.
     """
     three_d = before.shape[-1] == 4
-    fig = _figure(figsize=(15 if three_d else 11, 5.2), dpi=110)
-    pb, pa = _positions(before), _positions(after)
+    fig = figure(figsize=(15 if three_d else 11, 5.2), dpi=110)
+    pb, pa = positions(before), positions(after)
     panels = 3 if three_d else 2
     col = 1
     if three_d:
         ax3 = fig.add_subplot(1, panels, col, projection="3d")
         ax3.plot(*pb.T, color="tab:red", lw=0.7, alpha=0.6, label="initial")
         ax3.plot(*pa.T, color="tab:blue", lw=0.9, label="optimised")
-        _equal_3d(ax3, np.concatenate([pa, pb]) if np.ptp(pb) < 20 * max(np.ptp(pa), 1e-9) else pa)
+        equal_3d(ax3, np.concatenate([pa, pb]) if np.ptp(pb) < 20 * max(np.ptp(pa), 1e-9) else pa)
         ax3.set_title("3D view")
         ax3.set_xlabel("x [m]")
         ax3.set_ylabel("y [m]")
@@ -107,13 +73,13 @@ def plot_optimization(
     axc.set_xlabel("iteration")
     axc.set_ylabel("cost (log scale)")
     axc.grid(alpha=0.3, which="both")
-    _save(fig, path, title)
+    save(fig, path, title)
 
 
 def plot_cost_curves(path: str | os.PathLike, curves: dict[str, Sequence[float]], title: str = "") -> None:
     """Cost per iteration of several runs, one line each, on a log scale (left) and as the excess
     over the lowest final cost, also on a log scale (right), as one PNG written atomically."""
-    fig = _figure(figsize=(13, 4.8), dpi=110)
+    fig = figure(figsize=(13, 4.8), dpi=110)
     from matplotlib.ticker import MaxNLocator
 
     best = min(float(np.asarray(c, dtype=float)[-1]) for c in curves.values())
@@ -135,4 +101,4 @@ def plot_cost_curves(path: str | os.PathLike, curves: dict[str, Sequence[float]]
     axes[0].set_title("cost per iteration")
     axes[1].set_ylabel("cost - lowest final cost (log scale)")
     axes[1].set_title(f"excess over the lowest final cost ({best:.10g})")
-    _save(fig, path, title)
+    save(fig, path, title)

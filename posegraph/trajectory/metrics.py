@@ -25,7 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .lie import so3
+from ..lie import so3
+from .model import Trajectory
 
 ALIGNMENTS = ("none", "se3", "sim3")
 
@@ -142,18 +143,17 @@ def _relative(poses: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
 
 
 def evaluate(
-    t_est: np.ndarray,
-    est: np.ndarray,
-    t_gt: np.ndarray,
-    gt: np.ndarray,
+    estimate: Trajectory,
+    ground_truth: Trajectory,
     align: str = "none",
     t_max_diff: float = 0.01,
     rpe_delta: float = 1.0,
 ) -> Errors:
-    """APE and RPE of estimate poses (n, 4, 4) at times t_est against the truth (see the module notes).
+    """APE and RPE of an estimated trajectory against the ground truth (see the module notes).
 
     Raises ValueError when fewer than 2 poses match (with the count) or the alignment is degenerate.
     """
+    t_est, est, t_gt, gt = estimate.timestamps, estimate.poses, ground_truth.timestamps, ground_truth.poses
     i_est, i_gt = associate(t_est, t_gt, t_max_diff)
     if i_est.size < 2:
         raise ValueError(f"only {i_est.size} estimate poses have a ground-truth pose within {t_max_diff:g} s "

@@ -38,13 +38,11 @@ g2o weighs rotation four times less.  posegraph's reader, every backend and
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
-
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .lie import se3
-from .lie.charts import SWAP
+from ..lie import se3
+from ..lie.charts import SWAP
 
 __all__ = [
     "Chart",
@@ -56,7 +54,6 @@ __all__ = [
     "convert_information",
     "convert_jacobian",
     "between_jacobians",
-    "numerical_jacobian",
     "G2O_ROTATION_SCALE",
     "information_g2o_to_phi",
     "information_phi_to_g2o",
@@ -196,23 +193,6 @@ def between_jacobians(c: Chart, ti: ArrayLike, tj: ArrayLike, z: ArrayLike) -> t
     sheet = CHARTS["barfoot"]
     rows = c.s.T
     return c.from_sheet(e), rows @ convert_jacobian(-hj, sheet, c, ti), rows @ convert_jacobian(hj, sheet, c, tj)
-
-
-NUMERICAL_STEP = 1e-4
-
-
-def numerical_jacobian(f: Callable[[np.ndarray], np.ndarray], x: np.ndarray, h: float = NUMERICAL_STEP) -> np.ndarray:
-    """Five-point central differences of f: (n,) -> (r,) at x, as (r, n).
-
-    (f(x-2h) - 8 f(x-h) + 8 f(x+h) - f(x+2h)) / 12h: truncation O(h^4), rounding O(eps/h);
-    with h = 1e-4 both are far below 1e-9 for functions of unit scale.
-    """
-    cols = []
-    for k in range(x.size):
-        d = np.zeros_like(x)
-        d[k] = h
-        cols.append((f(x - 2 * d) - 8 * f(x - d) + 8 * f(x + d) - f(x + 2 * d)) / (12 * h))
-    return np.stack(cols, axis=-1)
 
 
 G2O_ROTATION_SCALE = 0.5

@@ -22,6 +22,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .algorithms import connected_components
+
 
 @dataclass(frozen=True)
 class PoseGraph:
@@ -107,31 +109,3 @@ class PoseGraph:
         """Upper-triangular R with R^T R = Omega, (m, k, k), by batched Cholesky."""
         lower = np.linalg.cholesky(self.information)
         return np.swapaxes(lower, -1, -2)
-
-
-def connected_components(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
-    """(n,) labels 0 .. c-1 of the connected components of the graph with edges (i[k], j[k]).
-
-    Batched min-label hooking with pointer jumping (no loop over edges);
-    components are numbered in the order of their smallest vertex index.
-    """
-    labels = np.arange(n, dtype=np.intp)
-    i = np.asarray(i, dtype=np.intp)
-    j = np.asarray(j, dtype=np.intp)
-    if n == 0 or i.size == 0:
-        return labels
-    while True:
-        li, lj = labels[i], labels[j]
-        low = np.minimum(li, lj)
-        hooked = labels.copy()
-        np.minimum.at(hooked, li, low)
-        np.minimum.at(hooked, lj, low)
-        while True:  # pointer jumping: every vertex to its root
-            jumped = hooked[hooked]
-            if np.array_equal(jumped, hooked):
-                break
-            hooked = jumped
-        if np.array_equal(hooked, labels):
-            break
-        labels = hooked
-    return np.unique(labels, return_inverse=True)[1].astype(np.intp)

@@ -12,7 +12,7 @@
    amplitude at the frequency where the prior starts smoothing, whose share of
    the motion is then about the noise's); at least three per piece.
 4. The factors (``model.build_factors``) solved by the project's
-   Levenberg-Marquardt (``posegraph.solve.document.DocumentLM``) in the right
+   Levenberg-Marquardt (``posegraph.optimizer.lm.LevenbergMarquardt``) in the right
    chart ``T <- T exp(d^)``: its Jacobians hold adjoints of relative poses
    only, so the conditioning does not depend on how far the trajectory runs
    from the solver's centroid frame (tens of kilometres of road).  The start is the input
@@ -47,9 +47,9 @@ import numpy as np
 
 from ..errors import warn
 from ..io.trajectory import Trajectory
-from ..solve.document import DocumentLM
-from ..solve.params import LMParams
-from ..solve.result import Iteration, Result
+from ..optimizer.lm import LevenbergMarquardt
+from ..optimizer.params import LMParams
+from ..optimizer.result import Iteration, Result
 from .model import build_factors, interpolate_keyframes, keyframe_times, split_pieces
 from .noise import Q_RATIO_FLOOR, NoiseModel, estimate_noise, translation_psd, with_smoothness
 
@@ -296,10 +296,10 @@ def smooth(
 
 
 def _solve(piece, tau, noise: NoiseModel, init: np.ndarray, o: SmoothOptions, progress=None):
-    """(Result, DocumentLM) of one piece from keyframe poses ``init``; KeyboardInterrupt if interrupted."""
+    """(Result, LevenbergMarquardt) of one piece from keyframe poses ``init``; KeyboardInterrupt if interrupted."""
     tp, zp = piece
     params = LMParams(max_iters=o.max_iters, relative_tol=o.relative_tol, absolute_tol=o.absolute_tol_per_pose * tp.size)
-    lm = DocumentLM(build_factors(tp, zp, tau, noise), init, fixed=(0,) if o.relative else (), params=params,
+    lm = LevenbergMarquardt(build_factors(tp, zp, tau, noise), init, fixed=(0,) if o.relative else (), params=params,
                     chart="right")  # fmt: skip
     result = lm.run(progress)
     if result.termination == "interrupted":
@@ -307,39 +307,31 @@ def _solve(piece, tau, noise: NoiseModel, init: np.ndarray, o: SmoothOptions, pr
     return result, lm
 
 
-def _linear_risk(lm: DocumentLM, work: np.ndarray, seed: int, step: bool = True) -> tuple[float, np.ndarray]:
-    """(SURE, poses after one Gauss-Newton step) of the problem in ``lm`` linearised at ``work``
-    (poses in its working frame).  SURE in whitened measurement units, ``|r + H d|^2 - N + 2 tr(S)``:
-    ``r + H d`` the measurement residuals the step ``d`` predicts (``d = 0`` without ``step``, at a
-    solution), ``S`` the hat matrix (measurements -> fitted measurements) with its trace estimated by
-    one Rademacher probe ``p`` as ``p^T S p``."""
-    lins = lm.linearize(work)
-    r = lins[0].residual
-    n = work.shape[0]
-
-    def fitted(delta):
-        full = np.zeros((n, 6))
-        full[lm.free] = delta
-        return np.einsum("mkij,mkj->mi", lins[0].jacobians, full[lins[0].keys])
-
-    moved, predicted = work, r
+def _linear_risk(lm: LevenbergMarquardt, poses: np.ndarray, seed: int, step: bool = True) -> tuple[float, np.ndarray]:
+    """(SURE, poses after one Gauss-Newton step) of the problem in ``lm`` linearised at ``poses``.
+    SURE in whitened measurement units, ``|r + H d|^2 - N + 2 tr(S)``: ``r + H d`` the measurement
+    residuals the step ``d`` predicts (``d = 0`` without ``step``, at a solution), ``S`` the hat
+    matrix (measurements -> fitted measurements) with its trace estimated by one Rademacher probe
+    ``p`` as ``p^T S p``."""
+    lins = lm.linearize(poses)
+    measurements = lins[0]
+    r = measurements.residual
+    moved, predicted = poses, r
     if step:
-        delta = lm.solve_for([-lin.residual for lin in lins])
+        delta = lm.step()
         if delta is None:
-            return float("inf"), work
-        moved, predicted = lm.retract(work, delta), r + fitted(delta)
+            return float("inf"), poses
+        moved, predicted = lm.retract(poses, delta), r + lm.jacobian_times(measurements, delta)
     probe = np.random.default_rng(seed).choice([-1.0, 1.0], size=r.shape)
-    probed = lm.solve_for([probe] + [np.zeros_like(lin.residual) for lin in lins[1:]])
+    probed = lm.step([probe] + [np.zeros_like(lin.residual) for lin in lins[1:]])
     if probed is None:
-        return float("inf"), work
-    return float(np.sum(predicted**2) - r.size + 2.0 * np.sum(probe * fitted(probed))), moved
+        return float("inf"), poses
+    return float(np.sum(predicted**2) - r.size + 2.0 * np.sum(probe * lm.jacobian_times(measurements, probed))), moved
 
 
 def _refine_translation(data, taus, noise: NoiseModel, solved: dict, o: SmoothOptions):
     """Re-estimate the translation PSDs with the body frame of the smoothed rotations, and keep each
     axis's new value where the smoother's own risk estimate (SURE) says it does better."""
-    from posegraph.lie import se3
-
     keys = sorted(solved)
     rotations = [interpolate_keyframes(taus[k], solved[k][0].poses, data[k][0])[:, :3, :3] for k in keys]
     q_new = translation_psd([data[k] for k in keys], rotations, noise.sigma_trans) / o.smoothness
@@ -347,7 +339,7 @@ def _refine_translation(data, taus, noise: NoiseModel, solved: dict, o: SmoothOp
     order = [int(a) for a in np.argsort(-np.abs(np.log(ratio))) if abs(np.log(ratio[a])) > np.log(REFINE_RATIO)]
     if not order:
         return noise, solved, None
-    work = {k: se3.inverse(solved[k][1].frame) @ solved[k][0].poses for k in keys}
+    work = {k: solved[k][0].poses for k in keys}
     best = sum(_linear_risk(solved[k][1], work[k], seed=k, step=False)[0] for k in keys)
     changed = []
     for axis in order:
@@ -359,7 +351,7 @@ def _refine_translation(data, taus, noise: NoiseModel, solved: dict, o: SmoothOp
         for k in keys:
             tic = time.perf_counter()
             result, lm = solved[k]
-            lm.replace_factor_set(1, build_factors(*data[k], taus[k], trial_noise)[1])  # the motion prior, reweighted
+            lm.set_factors(1, build_factors(*data[k], taus[k], trial_noise)[1])  # the motion prior, reweighted
             r_k, moved = _linear_risk(lm, work[k], seed=k)
             risk += r_k
             trial[k] = (moved, lm.cost(moved), time.perf_counter() - tic)
@@ -370,10 +362,10 @@ def _refine_translation(data, taus, noise: NoiseModel, solved: dict, o: SmoothOp
                 moved, cost, spent = trial[k]
                 result, lm = solved[k]
                 work[k] = moved
-                solved[k] = (replace(result, poses=lm.frame @ moved, final_cost=cost, iterations=result.iterations + 1,
+                solved[k] = (replace(result, poses=moved, final_cost=cost, iterations=result.iterations + 1,
                                      time_s=result.time_s + spent), lm)  # fmt: skip
     for k in keys:  # the solver holds the weights kept
-        solved[k][1].replace_factor_set(1, build_factors(*data[k], taus[k], noise)[1])
+        solved[k][1].set_factors(1, build_factors(*data[k], taus[k], noise)[1])
     if not changed:
         return noise, solved, None
     return noise, solved, ("motion prior refined with the smoothed rotations (lower estimated risk): translation "

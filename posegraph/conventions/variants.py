@@ -14,10 +14,10 @@ from dataclasses import replace
 
 from posegraph.graph import PoseGraph
 
-from . import between_factors, initial_poses
-from .document import DocumentLM
-from .params import LMParams
-from .result import Result
+from ..optimizer import between_factors, initial_poses
+from ..optimizer.lm import LevenbergMarquardt
+from ..optimizer.params import LMParams
+from ..optimizer.result import Result
 
 VARIANTS = (
     ("exact", "exact", "left"),
@@ -38,7 +38,7 @@ def compare_jacobians(
     out = []
     for name, mode, chart in VARIANTS:
         factors = replace(between_factors(graph), jacobian=mode)
-        result = DocumentLM([factors], start, fixed=gauge, params=params, chart=chart).run(
+        result = LevenbergMarquardt([factors], start, fixed=gauge, params=params, chart=chart).run(
             None if progress is None else (lambda it, name=name: progress(name, it))
         )
         if result.termination == "interrupted":

@@ -1,4 +1,4 @@
-"""The same factors inside any GTSAM graph: one ``gtsam.CustomFactor`` per factor.
+"""The sheet's factors inside any GTSAM graph: one ``gtsam.CustomFactor`` per factor.
 
 The error vector is the sheet's residual ``e`` (order ``[rho, phi]``) with a
 square-root-information noise model in that order (wrapped in GTSAM's robust
@@ -17,13 +17,23 @@ import numpy as np
 
 from posegraph.lie.charts import left_to_gtsam_jacobian
 
-from .base import FactorSet
+from factors.base import FactorSet
+from factors.loss import Cauchy, Huber, RobustLoss
+
+
+__all__ = ["robust_estimator", "noise_model", "custom_factors"]
+
+
+def robust_estimator(loss: RobustLoss) -> "gtsam.noiseModel.mEstimator.Base":
+    """GTSAM's m-estimator for a ``factors.loss`` robust loss (same loss, same weight)."""
+    kinds = {Huber: gtsam.noiseModel.mEstimator.Huber, Cauchy: gtsam.noiseModel.mEstimator.Cauchy}
+    return kinds[type(loss)].Create(loss.k)
 
 
 def noise_model(sqrt_information: np.ndarray, loss=None) -> "gtsam.noiseModel.Base":
     """GTSAM noise model with R = sqrt_information (6, 6), robust if ``loss`` is given."""
     model = gtsam.noiseModel.Gaussian.SqrtInformation(np.ascontiguousarray(sqrt_information))
-    return model if loss is None else gtsam.noiseModel.Robust.Create(loss.to_gtsam(), model)
+    return model if loss is None else gtsam.noiseModel.Robust.Create(robust_estimator(loss), model)
 
 
 def custom_factors(factors: FactorSet, key_of: Callable[[int], int] | None = None) -> list:

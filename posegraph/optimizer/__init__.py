@@ -1,0 +1,154 @@
+"""Optimise a pose graph: ``solve(graph, backend=..., init=...)`` -> ``Result``.
+
+Backends (one result type):
+
+- ``posegraph`` (3D; ``document`` is an alias): the sheet's batched factors
+  in the project's own left-perturbation Levenberg-Marquardt
+  (``lm.LevenbergMarquardt``), GTSAM doing the sparse elimination.
+- ``gtsam``: GTSAM's built-in factors in GTSAM's optimisers (``optimizer`` =
+  lm, gn, dogleg, gnc); 2D and 3D.
+- ``gtsam-custom`` (3D): the sheet's factors as ``gtsam.CustomFactor`` in
+  GTSAM's optimisers; for cross-checks, slow by design.
+
+Initialisation: ``file`` (the graph's poses), ``spanning-tree`` (edges composed
+from the gauge vertices), ``chordal`` (see ``initialise``), or ``auto``: the
+chordal guess when it costs less than the file's, else the file's; on a graph
+without loop closures, the spanning tree (which is then the optimum).  The gauge is
+one fixed pose per connected component (``PoseGraph.gauge_vertices``) unless
+``gauge`` says otherwise.  Extra factor sets (``factors``: priors,
+interpolation factors, ... over the graph's vertex indices) are optimised
+beside the edges, 3D only.  Costs are GTSAM's (``0.5 sum e^T Omega e``, or
+the robust loss), extra factors included.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from typing import Sequence
+
+import numpy as np
+
+from factors import FactorSet
+from factors.loss import RobustLoss
+from posegraph.errors import InputError
+from posegraph.graph import PoseGraph
+
+from .gtsam_backend import OPTIMIZERS
+from .initialise import chordal, spanning_tree
+from .params import LMParams
+from .problem import between_factors, graph_cost
+from .result import TERMINATIONS, Iteration, ProgressCallback, Result
+
+BACKENDS = ("posegraph", "gtsam", "gtsam-custom")
+BACKEND_ALIASES = {"document": "posegraph"}
+INITS = ("auto", "file", "chordal", "spanning-tree")
+
+__all__ = [
+    "BACKENDS",
+    "BACKEND_ALIASES",
+    "INITS",
+    "OPTIMIZERS",
+    "LMParams",
+    "Result",
+    "Iteration",
+    "ProgressCallback",
+    "TERMINATIONS",
+    "solve",
+    "graph_cost",
+    "between_factors",
+    "initial_poses",
+    "resolve_backend",
+]
+
+
+def resolve_backend(graph: PoseGraph, backend: str) -> str:
+    """The backend that runs: aliases resolved, and ``posegraph`` on a 2D graph -> ``gtsam``
+    (posegraph's own optimiser is for SE(3)); ValueError for an unknown name."""
+    backend = BACKEND_ALIASES.get(backend, backend)
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}: expected one of {', '.join(BACKENDS)}")
+    return "gtsam" if graph.dim == 2 and backend == "posegraph" else backend
+
+
+def initial_poses(
+    graph: PoseGraph, init: str = "auto", loss: RobustLoss | None = None, factors: Sequence[FactorSet] = ()
+) -> tuple[np.ndarray, str, list[str]]:
+    """(poses, the initialisation used, notes) for ``init`` in INITS."""
+    if init not in INITS:
+        raise ValueError(f"unknown initialisation {init!r}: expected one of {', '.join(INITS)}")
+    gauge = graph.gauge_vertices()
+    if init == "file":
+        return graph.poses, "file", []
+    loops = graph.num_edges - (graph.num_vertices - len(np.unique(graph.components())))
+    if init == "spanning-tree" or (init == "auto" and loops <= 0 and not factors):
+        notes = ["auto: no loop closures, so the edges composed along the tree are the optimum"] if init == "auto" else []
+        return spanning_tree(graph, gauge), "spanning-tree", notes
+    guess = chordal(graph, gauge)
+    if init == "chordal":
+        return guess, "chordal", []
+    file_cost, chordal_cost = graph_cost(graph, None, loss, factors), graph_cost(graph, guess, loss, factors)
+    if chordal_cost < file_cost:
+        return guess, "chordal", [f"auto: chordal start (cost {chordal_cost:.6g}) over the file's (cost {file_cost:.6g})"]
+    return graph.poses, "file", [f"auto: the file's start (cost {file_cost:.6g}) over chordal (cost {chordal_cost:.6g})"]
+
+
+def _check(graph: PoseGraph, backend: str, loss: RobustLoss | None, optimizer: str, factors) -> None:
+    """Every refusal of a combination, once: ValueError (a usage error) or InputError (the graph)."""
+    if graph.num_edges == 0 and not factors:
+        raise InputError(graph.source or "graph", None, "the graph has no edges: nothing to optimise")
+    if optimizer not in OPTIMIZERS:
+        raise ValueError(f"unknown optimizer {optimizer!r}: expected one of {', '.join(OPTIMIZERS)}")
+    if backend == "gtsam-custom" and graph.dim != 3:
+        raise ValueError("the gtsam-custom backend is for 3D graphs; use the gtsam backend for 2D graphs")
+    if factors and graph.dim != 3:
+        raise ValueError("extra factor sets are SE(3) factors: 3D graphs only")
+    if optimizer != "lm" and backend != "gtsam":
+        raise ValueError(f"the {optimizer} optimizer needs the gtsam backend (posegraph's own runs LM only)")
+    if optimizer == "gnc" and loss is not None:
+        raise ValueError("GNC makes every edge robust itself: give it no robust loss")
+
+
+def solve(
+    graph: PoseGraph,
+    backend: str = "posegraph",
+    init: str = "auto",
+    loss: RobustLoss | None = None,
+    optimizer: str = "lm",
+    params: LMParams = LMParams(),
+    progress: ProgressCallback | None = None,
+    factors: Sequence[FactorSet] = (),
+    gauge: Sequence[int] | None = None,
+) -> Result:
+    """Optimise ``graph`` (and the extra ``factors``); see the module docstring for the choices.
+
+    ``gauge``: vertex indices held fixed (default ``graph.gauge_vertices()``: one per component).
+    """
+    backend = resolve_backend(graph, backend)
+    factors = [f for f in factors if len(f)]
+    _check(graph, backend, loss, optimizer, factors)
+    start = time.perf_counter()
+    poses, used, notes = initial_poses(graph, init, loss, factors)
+    init_time = time.perf_counter() - start
+    gauge = graph.gauge_vertices() if gauge is None else np.asarray(gauge, dtype=np.intp)
+    file_cost = graph_cost(graph, None, loss, factors)
+    try:
+        if backend == "posegraph" or len(gauge) == graph.num_vertices:  # the latter: nothing to optimise
+            from .lm import LevenbergMarquardt
+
+            edges = [between_factors(graph, loss)] if graph.dim == 3 else []
+            if graph.dim == 3:
+                result = LevenbergMarquardt(edges + factors, poses, fixed=gauge, params=params).run(progress)
+            else:
+                cost = graph_cost(graph, poses, loss)
+                result = Result.unchanged(poses, cost, "nothing to optimise")
+        else:
+            from . import gtsam_backend
+
+            result = gtsam_backend.run(graph.with_poses(poses), gauge, backend, optimizer, loss, params, progress, factors)
+    except FloatingPointError as exc:
+        raise InputError(graph.source or "graph", None, f"{exc}: check the file's poses and measurements") from None
+    if result.final_cost >= result.initial_cost and result.termination not in ("interrupted", "nothing to optimise"):
+        notes.append("the optimisation did not reduce the cost")
+    return replace(result, time_s=time.perf_counter() - start, backend=backend, init=used, init_time_s=init_time,
+                   file_cost=file_cost, notes=tuple(notes))  # fmt: skip
