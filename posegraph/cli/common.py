@@ -5,10 +5,11 @@ from __future__ import annotations
 import argparse
 import sys
 import warnings
-from typing import Callable, Sequence
+from typing import Callable
 
 from ..errors import InputError, InputWarning
 from ..io.atomic import check_writable
+from ..io.tables import table  # noqa: F401  (re-exported for the commands)
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -57,23 +58,3 @@ def require_writable(flag: str, path: str | None) -> None:
     reason = check_writable(path)
     if reason:
         raise UsageError(f"{flag} {path}: {reason}")
-
-
-def table(headers: Sequence[str], rows: Sequence[Sequence[object]], align: str | None = None) -> str:
-    """An aligned plain-text table; ``align`` holds '<' or '>' per column (default: text left, numbers right)."""
-    cells = [[str(h) for h in headers]] + [[_cell(v) for v in row] for row in rows]
-    widths = [max(len(r[k]) for r in cells) for k in range(len(headers))]
-    if align is None:
-        align = "".join(">" if rows and isinstance(rows[0][k], (int, float)) else "<" for k in range(len(headers)))
-    lines = []
-    for n, row in enumerate(cells):
-        lines.append("  ".join(f"{v:{a}{w}}" for v, a, w in zip(row, align, widths)).rstrip())
-        if n == 0:
-            lines.append("  ".join("-" * w for w in widths))
-    return "\n".join(lines)
-
-
-def _cell(v: object) -> str:
-    if isinstance(v, float):
-        return f"{v:.10g}"
-    return "" if v is None else str(v)
