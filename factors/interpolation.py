@@ -31,15 +31,11 @@ from posegraph.lie import se3
 from . import jacobians as jac
 from .base import FactorSet, indices, scalars
 
-_EYE6 = np.eye(6)
-
-
 def interpolate_with_jacobian(
     t1: np.ndarray, t2: np.ndarray, alpha: np.ndarray, jacobians: bool, mode: str = "exact"
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """T(alpha) (m, 4, 4) and A(alpha, xi_21) (m, 6, 6) for state pairs (m, 4, 4) x 2."""
-    xi21 = se3.log(t2 @ se3.inverse(t1))
-    t_alpha = se3.exp(alpha[:, None] * xi21) @ t1
+    t_alpha, xi21 = se3.interpolate(t1, t2, alpha, return_twist=True)
     return t_alpha, (jac.interp_jacobian(alpha, xi21, mode) if jacobians else None)
 
 

@@ -156,8 +156,4 @@ def homogeneous_inverse(t: np.ndarray) -> np.ndarray:
     """Inverses of homogeneous poses (..., d+1, d+1): [[C^T, -C^T r], [0, 1]]."""
     d = t.shape[-1] - 1
     ct = np.swapaxes(t[..., :d, :d], -1, -2)
-    out = np.zeros_like(t)
-    out[..., :d, :d] = ct
-    out[..., :d, d] = -np.einsum("...ij,...j->...i", ct, t[..., :d, d])
-    out[..., d, d] = 1.0
-    return out
+    return homogeneous(ct, -np.einsum("...ij,...j->...i", ct, t[..., :d, d]))

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _scalar, so3
+from .rotations import homogeneous, homogeneous_inverse
 from .so3 import _matrices, _vectors
 
 __all__ = [
@@ -95,19 +96,11 @@ def circledcirc(p: ArrayLike) -> np.ndarray:
     return out
 
 
-def _pose(c: np.ndarray, r: np.ndarray) -> np.ndarray:
-    out = np.zeros(np.broadcast_shapes(c.shape[:-2], r.shape[:-1]) + (4, 4))
-    out[..., :3, :3] = c
-    out[..., :3, 3] = r
-    out[..., 3, 3] = 1.0
-    return out
-
-
 def exp(xi: ArrayLike) -> np.ndarray:
     """T = exp(xi^) = [[C, J rho], [0^T, 1]]: (..., 6) -> (..., 4, 4)."""
     xi = _vectors(xi, 6)
     c, j = so3.exp_and_left_jacobian(xi[..., 3:])
-    return _pose(c, np.einsum("...ij,...j->...i", j, xi[..., :3]))
+    return homogeneous(c, np.einsum("...ij,...j->...i", j, xi[..., :3]))
 
 
 def log(t: ArrayLike) -> np.ndarray:
@@ -120,9 +113,7 @@ def log(t: ArrayLike) -> np.ndarray:
 
 def inverse(t: ArrayLike) -> np.ndarray:
     """T^-1 = [[C^T, -C^T r], [0^T, 1]]: (..., 4, 4) -> (..., 4, 4)."""
-    t = _matrices(t, 4)
-    ct = np.swapaxes(t[..., :3, :3], -1, -2)
-    return _pose(ct, -np.einsum("...ij,...j->...i", ct, t[..., :3, 3]))
+    return homogeneous_inverse(_matrices(t, 4))
 
 
 def adjoint(t: ArrayLike) -> np.ndarray:
@@ -201,10 +192,14 @@ def interp_jacobian(alpha: ArrayLike, xi: ArrayLike) -> np.ndarray:
     return _blocks(jaji, (a * qa - jaji @ q_matrix(xi)) @ ji, jaji)
 
 
-def interpolate(t1: ArrayLike, t2: ArrayLike, alpha: ArrayLike) -> np.ndarray:
-    """T(alpha) = (T2 T1^-1)^alpha T1 = exp(alpha log(T2 T1^-1)^) T1: (..., 4, 4) x2, (...) -> (..., 4, 4)."""
+def interpolate(t1: ArrayLike, t2: ArrayLike, alpha: ArrayLike, return_twist: bool = False):
+    """T(alpha) = (T2 T1^-1)^alpha T1 = exp(alpha log(T2 T1^-1)^) T1: (..., 4, 4) x2, (...) -> (..., 4, 4).
+
+    With ``return_twist``: (T(alpha), xi_21 = log(T2 T1^-1) (..., 6)), the twist that A(alpha, xi_21) takes.
+    """
     t1 = _matrices(t1, 4)
     t2 = _matrices(t2, 4)
     alpha = np.asarray(alpha, dtype=float)
     xi21 = log(t2 @ inverse(t1))
-    return exp(alpha[..., None] * xi21) @ t1
+    t_alpha = exp(alpha[..., None] * xi21) @ t1
+    return (t_alpha, xi21) if return_twist else t_alpha

@@ -22,32 +22,14 @@ from __future__ import annotations
 import numpy as np
 
 from ..lie import so3
+from ..lie.rotations import homogeneous, rpy_to_matrix
 
 __all__ = ["handheld", "car", "add_noise", "MOTIONS"]
 
 
-def _rotations(yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray) -> np.ndarray:
+def _ypr(yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray) -> np.ndarray:
     """Rz(yaw) Ry(pitch) Rx(roll) (n, 3, 3)."""
-    cz, sz, cy, sy, cx, sx = np.cos(yaw), np.sin(yaw), np.cos(pitch), np.sin(pitch), np.cos(roll), np.sin(roll)
-    out = np.empty(yaw.shape + (3, 3))
-    out[:, 0, 0] = cy * cz
-    out[:, 0, 1] = -cx * sz + sx * sy * cz
-    out[:, 0, 2] = sx * sz + cx * sy * cz
-    out[:, 1, 0] = cy * sz
-    out[:, 1, 1] = cx * cz + sx * sy * sz
-    out[:, 1, 2] = -sx * cz + cx * sy * sz
-    out[:, 2, 0] = -sy
-    out[:, 2, 1] = sx * cy
-    out[:, 2, 2] = cx * cy
-    return out
-
-
-def _poses(rotations: np.ndarray, positions: np.ndarray) -> np.ndarray:
-    out = np.zeros(rotations.shape[:-2] + (4, 4))
-    out[:, :3, :3] = rotations
-    out[:, :3, 3] = positions
-    out[:, 3, 3] = 1.0
-    return out
+    return rpy_to_matrix(np.stack([roll, pitch, yaw], axis=-1))
 
 
 def _waves(rng: np.random.Generator, t: np.ndarray, fmin: float, fmax: float, rms: float, k: int = 6,
@@ -72,7 +54,7 @@ def handheld(duration: float = 60.0, rate: float = 100.0, seed: int = 0) -> tupl
     yaw = _waves(rng, t, 0.02, 0.3, 0.8)
     pitch = _waves(rng, t, 0.05, 0.5, 0.12) + 0.01 * np.sin(gait + 0.7)
     roll = _waves(rng, t, 0.05, 0.5, 0.05) + 0.01 * np.sin(0.5 * gait + 0.3)
-    return t, _poses(_rotations(yaw, pitch, roll), pos)
+    return t, homogeneous(_ypr(yaw, pitch, roll), pos)
 
 
 def _smooth_bumps(rng: np.random.Generator, t: np.ndarray, mean_gap: float, width: tuple[float, float],
@@ -121,9 +103,9 @@ def car(duration: float = 120.0, rate: float = 50.0, seed: int = 0) -> tuple[np.
     suspension = _low_pass(np.stack([0.4 * deg * accel, 0.5 * deg * lateral], axis=1), 0.25 * rate * over)
     pitch = -grade + suspension[:, 0]  # nose dips when braking (accel < 0)
     roll = suspension[:, 1]  # body leans out of the turn
-    rot = _rotations(yaw, pitch, roll)
+    rotations = _ypr(yaw, pitch, roll)
     keep = np.arange(n) * over
-    return tf[keep], _poses(rot[keep], pos[keep])
+    return tf[keep], homogeneous(rotations[keep], pos[keep])
 
 
 MOTIONS = {"handheld": handheld, "car": car}
