@@ -166,10 +166,10 @@ def run(
         termination = "interrupted"
     if optimizer != "gnc" and iterations:
         best = kept if kept is not None else gtsam.Values(opt.values())
-    cost = float(edges.error(best))
-    if len(history) > 1:  # the last entry: the edges' cost alone
-        last = history[-1]
-        history[-1] = Iteration(last.iteration, cost, last.lambda_, last.step_norm, last.time_s)
     poses = from_values(graph, best)
-    poses[gauge] = graph.poses[gauge]  # the soft gauge priors let them move by ~1e-13: hold them exactly
+    if iterations:
+        poses[gauge] = graph.poses[gauge]  # the soft gauge priors let them move a little: hold them exactly
+        cost = float(edges.error(to_values(graph.with_poses(poses))))  # the cost of the poses returned
+        last = history[-1]  # the last entry: the edges' cost alone
+        history[-1] = Iteration(last.iteration, cost, last.lambda_, last.step_norm, last.time_s)
     return Result.from_history(poses, history, termination, time.perf_counter() - start, backend)
