@@ -21,6 +21,8 @@ import numpy as np
 from .jacobians import check_mode
 from .loss import RobustLoss
 
+__all__ = ["Linearization", "FactorSet", "indices", "scalars"]
+
 
 @dataclass(frozen=True)
 class Linearization:

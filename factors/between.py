@@ -24,6 +24,8 @@ from posegraph.lie import se3
 from . import jacobians as jac
 from .base import FactorSet, indices
 
+__all__ = ["BetweenFactors", "PriorFactors"]
+
 
 @dataclass(frozen=True, kw_only=True)
 class BetweenFactors(FactorSet):

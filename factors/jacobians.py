@@ -17,6 +17,8 @@ import numpy as np
 
 from posegraph.lie import se3
 
+__all__ = ["JACOBIANS", "check_mode", "left_jacobian_inv", "interp_jacobian"]
+
 JACOBIANS = ("exact", "identity", "first-order")
 
 

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+__all__ = ["Huber", "Cauchy", "RobustLoss", "parse_loss"]
+
 
 @dataclass(frozen=True)
 class Huber:

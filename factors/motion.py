@@ -41,6 +41,8 @@ from posegraph.lie import se3
 from . import jacobians as jac
 from .base import FactorSet, indices, scalars
 
+__all__ = ["motion_sqrt_information", "ConstantVelocityFactors"]
+
 
 def motion_sqrt_information(q_psd: np.ndarray, dt1: np.ndarray, dt2: np.ndarray) -> np.ndarray:
     """Square-root information (m, 6, 6) of ``e = u_b - u_a``: diag(1 / sqrt(Q (dt_1 + dt_2) / 3)).

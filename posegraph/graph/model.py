@@ -24,6 +24,8 @@ import numpy as np
 
 from .algorithms import connected_components
 
+__all__ = ["PoseGraph"]
+
 
 @dataclass(frozen=True)
 class PoseGraph:

@@ -25,6 +25,8 @@ import numpy as np
 from .model import PoseGraph
 from ..lie import se3
 
+__all__ = ["SHAPES", "SyntheticGraph", "compose_chain", "make_graph"]
+
 SHAPES = ("sphere", "torus", "grid", "random_walk")
 
 

@@ -1,4 +1,7 @@
-"""Reading and writing pose graphs: g2o (and the TORO tags GTSAM reads)."""
+"""Files in and out: g2o pose graphs, trajectory formats, the bundled datasets, atomic writes, tables.
+
+Submodules: ``g2o``, ``trajectory``, ``datasets``, ``atomic``, ``text``, ``tables``.
+"""
 
 from .g2o import encode_g2o, format_g2o, parse_g2o, read_g2o, write_g2o
 

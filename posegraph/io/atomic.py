@@ -14,6 +14,8 @@ import os
 import tempfile
 from typing import Iterator
 
+__all__ = ["atomic_path", "write_bytes", "json_bytes", "write_json", "atomic_outputs", "check_writable"]
+
 
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike) -> Iterator[str]:

@@ -16,6 +16,8 @@ from typing import Union
 
 from ..errors import InputError
 
+__all__ = ["Source", "load_text", "split_lines"]
+
 Source = Union[str, os.PathLike, bytes, bytearray]
 _CR_END = re.compile(r"\r+(?:\n|\Z)")
 

@@ -16,6 +16,17 @@ import numpy as np
 from . import reference as ref
 from . import se3, so3
 
+__all__ = [
+    "ANGLES",
+    "ANGLE_LABELS",
+    "RHO_MAX",
+    "Samples",
+    "samples",
+    "FUNCTIONS",
+    "max_error",
+    "log_roundtrip_error",
+]
+
 ANGLES: tuple[float, ...] = (
     0.0, 1e-15, 1e-12, 1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2,
     0.1, 0.5, 1.0, 2.0, 3.0, np.pi - 1e-3, np.pi - 1e-6,

@@ -17,6 +17,8 @@ from numpy.typing import ArrayLike
 
 from . import se3
 
+__all__ = ["SWAP", "swap_tangent", "swap_matrix", "left_to_right_jacobian", "left_to_gtsam_jacobian"]
+
 SWAP = np.block([[np.zeros((3, 3)), np.eye(3)], [np.eye(3), np.zeros((3, 3))]])
 """P: the 6x6 permutation that swaps the translation and rotation 3-blocks (P = P^T = P^-1)."""
 

@@ -13,6 +13,22 @@ from typing import Callable
 
 import numpy as np
 
+__all__ = [
+    "DIGITS",
+    "so3_exp",
+    "so3_left_jacobian",
+    "so3_left_jacobian_inv",
+    "so3_interp_jacobian",
+    "se3_exp",
+    "se3_adjoint",
+    "se3_left_jacobian",
+    "se3_left_jacobian_inv",
+    "se3_q_matrix",
+    "se3_interp_jacobian",
+    "to_numpy",
+    "relative_error",
+]
+
 try:
     import mpmath as mp
 except ImportError as exc:  # pragma: no cover

@@ -24,6 +24,8 @@ import numpy as np
 from posegraph.graph import PoseGraph, compose_from_edges
 from posegraph.lie.rotations import nearest_rotation
 
+__all__ = ["rotation_weights", "chordal", "spanning_tree"]
+
 
 def _solve_linear(
     n: int,

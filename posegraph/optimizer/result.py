@@ -7,6 +7,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+__all__ = ["Iteration", "Result", "TERMINATIONS", "ProgressCallback"]
+
 
 @dataclass(frozen=True)
 class Iteration:

@@ -9,6 +9,8 @@ import numpy as np
 
 from .figure import equal_3d, figure, positions, save
 
+__all__ = ["plot_optimization", "plot_cost_curves"]
+
 
 def plot_optimization(
     path: str | os.PathLike,

@@ -15,6 +15,8 @@ import numpy as np
 from ..lie import so3
 from .figure import equal_3d, figure, save
 
+__all__ = ["plot_smoothing"]
+
 _COLOURS = {"input": "tab:red", "smoothed": "tab:blue", "ground truth": "0.25"}
 
 

@@ -30,6 +30,8 @@ from posegraph.lie import se3
 
 from .noise import NoiseModel
 
+__all__ = ["MIN_KEYFRAMES", "split_pieces", "keyframe_times", "segments", "interpolate_keyframes", "build_factors"]
+
 MIN_KEYFRAMES = 3
 
 

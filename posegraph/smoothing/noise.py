@@ -51,6 +51,23 @@ import numpy as np
 
 from posegraph.lie import so3
 
+__all__ = [
+    "SIGMA_FLOOR",
+    "Q_RATIO_FLOOR",
+    "STAGE1_LAMBDA_FRACTION",
+    "NoiseModel",
+    "rotation_path",
+    "increments",
+    "robust_sigma",
+    "dct",
+    "idct",
+    "nice_length",
+    "smooth_series",
+    "estimate_noise",
+    "translation_psd",
+    "with_smoothness",
+]
+
 SIGMA_FLOOR = 1e-9  # m and rad: below this, noise is taken as this (exact data)
 Q_RATIO_FLOOR = 1e-4  # a PSD is at least this times the largest of its group
 STAGE1_LAMBDA_FRACTION = 0.1  # rotations used to express translation in the body frame: lam_rot x this

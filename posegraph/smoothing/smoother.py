@@ -53,6 +53,19 @@ from ..optimizer.result import Iteration, Result
 from .model import build_factors, interpolate_keyframes, keyframe_times, split_pieces
 from .noise import Q_RATIO_FLOOR, NoiseModel, estimate_noise, translation_psd, with_smoothness
 
+__all__ = [
+    "GAP_WARN_FACTOR",
+    "REFINE_RATIO",
+    "SmoothOptions",
+    "Piece",
+    "SmoothResult",
+    "ProgressCallback",
+    "relative_times",
+    "KEYFRAME_FRACTION",
+    "default_every",
+    "smooth",
+]
+
 GAP_WARN_FACTOR = 5.0  # a gap above this many median intervals is reported
 REFINE_RATIO = 1.5  # a refined translation PSD differing by less than this factor is not tried
 DEFAULT_MAX_GAP_S, DEFAULT_MAX_GAP_INTERVALS = 1.0, 20.0

@@ -28,6 +28,8 @@ import numpy as np
 from ..lie import so3
 from .model import Trajectory
 
+__all__ = ["ALIGNMENTS", "Stats", "Errors", "associate", "alignment", "apply_alignment", "evaluate"]
+
 ALIGNMENTS = ("none", "se3", "sim3")
 
 
