@@ -20,6 +20,7 @@ import gtsam
 import numpy as np
 
 from factors import BetweenFactors, InterpolationFactors
+from posegraph.bridge import custom_factors
 from posegraph.lie import charts, se3
 
 
@@ -53,7 +54,7 @@ def main() -> None:
             gtsam.BetweenFactorPose3(int(i[k]), int(j[k]), gtsam.Pose3(z[k]), gtsam.noiseModel.Gaussian.Information(model_info))
         )
     adapter = gtsam.NonlinearFactorGraph()
-    for f in between.to_gtsam():
+    for f in custom_factors(between):
         adapter.add(f)
 
     rows = {

@@ -233,7 +233,7 @@ def render(names, peers, status, pythons, results, meta, args, total) -> str:
         "Every peer starts from the file's initial guess with its usual Levenberg-Marquardt setup "
         f"(at most {solvers.MAX_ITERS} iterations, the rest its own defaults); posegraph runs "
         "`posegraph.solve(graph)` (its default: auto initialisation, which picks the chordal guess when "
-        "it costs less, document backend in 3D, gtsam backend in 2D) and, for comparison, the same "
+        "it costs less, posegraph backend in 3D, gtsam backend in 2D) and, for comparison, the same "
         "from the file's start. **Final costs are all GTSAM's** (`0.5 sum e^T Omega e`, "
         "`e = Logmap(Z^-1 Ti^-1 Tj)`, the file's information in GTSAM's order) evaluated on the poses "
         "read back from each peer, so each peer is judged by the same function whatever it minimised. "

@@ -4,12 +4,12 @@ Every figure comes from its own child process (so that peak memory, the
 maximum resident set size, belongs to that run alone); times are medians of
 ``--repeat`` runs.  Printed:
 
-1. Defaults (``posegraph.solve(graph)``: auto initialisation, document
+1. Defaults (``posegraph.solve(graph)``: auto initialisation, posegraph
    backend for 3D, gtsam for 2D): final cost against the reference cost of
    ``datasets/README.md`` (target: within 1e-6 relative, or lower), time, peak memory.
-2. 3D: document, gtsam and gtsam-custom backends from the same start (the
-   chordal guess) with the same tolerances: final costs (target: document and
-   gtsam within 1e-9 relative) and times (target: document <= 1.5x gtsam on
+2. 3D: posegraph, gtsam and gtsam-custom backends from the same start (the
+   chordal guess) with the same tolerances: final costs (target: posegraph and
+   gtsam within 1e-9 relative) and times (target: posegraph <= 1.5x gtsam on
    sphere2500 and torus3D; gtsam-custom reported beside them).
 3. torus3D: the default run's total time (initialisation included) against
    GTSAM's own Levenberg-Marquardt with its default parameters from the
@@ -42,7 +42,7 @@ CHILD = textwrap.dedent(
     graph = datasets.load(job["dataset"])
     out = {}
     if job["kind"] == "default":
-        r = solve(graph, backend="document" if graph.dim == 3 else "gtsam")
+        r = solve(graph, backend="posegraph")
         out = dict(cost=r.final_cost, time=r.time_s, iterations=r.iterations, init=r.init,
                    init_time=r.init_time_s, termination=r.termination)
     elif job["kind"] == "backend":
@@ -128,17 +128,17 @@ def main() -> None:
     print(f"every dataset at its reference cost (1e-6): {'yes' if all_ok else 'NO'}\n")
 
     three_d = [n for n in names if info[n].dim == 3]
-    backends = ["document", "gtsam"] + ([] if args.skip_custom else ["gtsam-custom"])
+    backends = ["posegraph", "gtsam"] + ([] if args.skip_custom else ["gtsam-custom"])
     print("2. 3D, the same chordal start and tolerances: backends side by side (times exclude the start)")
     print(f"{'dataset':<15} " + " ".join(f"{b + ' cost':>22} {'s':>7}" for b in backends) + f" {'doc/gtsam':>9} {'|dcost|':>8}")
     for n in three_d:
         res = {b: run({"dataset": n, "kind": "backend", "backend": b}, args.repeat if b != "gtsam-custom" else 1)
                for b in backends}  # fmt: skip
-        ratio = res["document"]["time"] / res["gtsam"]["time"]
-        dcost = abs(res["document"]["cost"] - res["gtsam"]["cost"]) / res["gtsam"]["cost"]
+        ratio = res["posegraph"]["time"] / res["gtsam"]["time"]
+        dcost = abs(res["posegraph"]["cost"] - res["gtsam"]["cost"]) / res["gtsam"]["cost"]
         cells = " ".join(f"{res[b]['cost']:22.12f} {res[b]['time']:7.2f}" for b in backends)
         print(f"{n:<15} {cells} {ratio:9.2f} {dcost:8.1e}")
-    print("targets: document/gtsam <= 1.5 on sphere2500 and torus3D; |dcost| <= 1e-9\n")
+    print("targets: posegraph/gtsam <= 1.5 on sphere2500 and torus3D; |dcost| <= 1e-9\n")
 
     if "torus3D" in names:
         ours = run({"dataset": "torus3D", "kind": "default"}, args.repeat)

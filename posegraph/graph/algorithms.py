@@ -53,23 +53,7 @@ def compose_from_edges(known: np.ndarray, n: int, edge_i: np.ndarray, edge_j: np
     """
     k, m = known.shape[0], edge_i.size
     size = measured.shape[-1] if m else known.shape[-1]
-    comp = np.arange(n, dtype=np.intp)
-    comp[:k] = 0
-    comp[k:] = np.arange(1 if k else 0, n - k + (1 if k else 0))
-    chosen = np.zeros(m, dtype=bool)
-    edges = np.arange(m)
-    while m:
-        ci, cj = comp[edge_i], comp[edge_j]
-        cross = ci != cj
-        if not cross.any():
-            break
-        best = np.full(int(comp.max()) + 1, m)
-        np.minimum.at(best, ci[cross], edges[cross])
-        np.minimum.at(best, cj[cross], edges[cross])
-        pick = np.unique(best[best < m])
-        chosen[pick] = True
-        comp = connected_components(best.size, comp[edge_i[pick]], comp[edge_j[pick]])[comp]
-
+    chosen = _tree_edges(n, k, edge_i, edge_j)
     parent = np.arange(n, dtype=np.intp)
     rel = np.broadcast_to(np.eye(size), (n, size, size)).copy()
     adjacency: list[list[tuple[int, int]]] = [[] for _ in range(n)]
@@ -108,3 +92,26 @@ def compose_from_edges(known: np.ndarray, n: int, edge_i: np.ndarray, edge_j: np
     base = np.broadcast_to(np.eye(size), (n, size, size)).copy()
     base[:k] = known
     return base[anc] @ rel
+
+
+def _tree_edges(n: int, k: int, edge_i: np.ndarray, edge_j: np.ndarray) -> np.ndarray:
+    """(m,) mask of the minimum spanning forest's edges, weighted by position, with vertices
+    0 .. k-1 merged into one root (batched Boruvka rounds)."""
+    m = edge_i.size
+    comp = np.arange(n, dtype=np.intp)
+    comp[:k] = 0
+    comp[k:] = np.arange(1 if k else 0, n - k + (1 if k else 0))
+    chosen = np.zeros(m, dtype=bool)
+    edges = np.arange(m)
+    while m:
+        ci, cj = comp[edge_i], comp[edge_j]
+        cross = ci != cj
+        if not cross.any():
+            break
+        best = np.full(int(comp.max()) + 1, m)
+        np.minimum.at(best, ci[cross], edges[cross])
+        np.minimum.at(best, cj[cross], edges[cross])
+        pick = np.unique(best[best < m])
+        chosen[pick] = True
+        comp = connected_components(best.size, comp[edge_i[pick]], comp[edge_j[pick]])[comp]
+    return chosen

@@ -90,6 +90,47 @@ def _optimizer(kind: str, graph: gtsam.NonlinearFactorGraph, values: gtsam.Value
     return (gtsam.GaussNewtonOptimizer if kind == "gn" else gtsam.DoglegOptimizer)(graph, values, p)
 
 
+def _problem(graph: PoseGraph, gauge: np.ndarray, backend: str, loss: RobustLoss | None, factors):
+    """(edges and extra factors, the same with the gauge priors, initial values, known inliers)."""
+    if backend == "gtsam":
+        edges, values = to_gtsam(graph, loss=loss)
+    elif backend == "gtsam-custom":
+        edges, values = custom_edges(graph, [between_factors(graph, loss)]), to_values(graph)
+    else:
+        raise ValueError(f"unknown GTSAM backend {backend!r}")
+    edges.push_back(custom_edges(graph, factors))
+    full = gtsam.NonlinearFactorGraph(edges)
+    full.push_back(gauge_priors(graph, values, gauge))
+    ids = np.asarray(graph.ids)
+    odometry = np.nonzero(np.abs(ids[graph.edge_j] - ids[graph.edge_i]) == 1)[0]
+    known_inliers = np.concatenate([odometry, np.arange(graph.num_edges, full.size())]).tolist()
+    return edges, full, values, known_inliers
+
+
+def _iterate(opt, optimizer: str, params: LMParams, history: list, progress, start: float):
+    """Drive ``opt`` one iteration at a time (history and progress as it goes); (termination,
+    the values to return).  Gauss-Newton and Dogleg return the values before an uphill step."""
+    current = history[0].cost
+    while len(history) <= params.max_iters:
+        # a copy: values() refers into the optimizer's state, which the next iterate() replaces
+        before = gtsam.Values(opt.values()) if optimizer != "lm" else None  # LM never steps uphill
+        opt.iterate()
+        new = float(opt.error())  # includes the gauge priors, ~0 (see the module docstring)
+        lam = float(opt.lambda_()) if optimizer == "lm" else 0.0
+        uphill = not new <= current and optimizer != "lm"  # GN or Dogleg stepped uphill (or to NaN)
+        history.append(Iteration(len(history), current if uphill else new, lam, float("nan"), time.perf_counter() - start))
+        if progress:
+            progress(history[-1])
+        if uphill:
+            return "diverged: cost increased", before
+        if optimizer == "lm" and lam >= params.lambda_upper:
+            return "lambda limit", gtsam.Values(opt.values())
+        if gtsam.checkConvergence(params.relative_tol, params.absolute_tol, params.error_tol, current, new):
+            return converged(params, current, new) or "converged: absolute decrease", gtsam.Values(opt.values())
+        current = new
+    return "max iterations", gtsam.Values(opt.values())
+
+
 def run(
     graph: PoseGraph,
     gauge: np.ndarray,
@@ -105,20 +146,8 @@ def run(
     ``factors``: extra factor sets over the graph's vertex indices, as ``gtsam.CustomFactor``.
     """
     start = time.perf_counter()
-    if backend == "gtsam":
-        edges, values = to_gtsam(graph, loss=loss)
-    elif backend == "gtsam-custom":
-        edges, values = custom_edges(graph, [between_factors(graph, loss)]), to_values(graph)
-    else:
-        raise ValueError(f"unknown GTSAM backend {backend!r}")
-    edges.push_back(custom_edges(graph, factors))
-    full = gtsam.NonlinearFactorGraph(edges)
-    full.push_back(gauge_priors(graph, values, gauge))
-    ids = np.asarray(graph.ids)
-    odometry = np.nonzero(np.abs(ids[graph.edge_j] - ids[graph.edge_i]) == 1)[0]
-    known_inliers = np.concatenate([odometry, np.arange(graph.num_edges, full.size())]).tolist()
+    edges, full, values, known_inliers = _problem(graph, gauge, backend, loss, factors)
     opt = _optimizer(optimizer, full, values, params, known_inliers)
-
     # the gauge priors sit at the start: zero there
     initial_cost = float(edges.error(values) if optimizer == "gnc" else opt.error())
     if not np.isfinite(initial_cost):
@@ -126,50 +155,22 @@ def run(
     history = [Iteration(0, initial_cost, params.lambda_initial if optimizer == "lm" else 0.0, 0.0, 0.0)]
     if progress:
         progress(history[0])
-    termination = "max iterations"
-    iterations = 0
     best = values
-    kept = None  # for GN and Dogleg: the values before a step that raised the cost
     try:
         if initial_cost <= params.error_tol:
             termination = "converged: cost below tolerance"
         elif optimizer == "gnc":
             best = opt.optimize()
-            iterations = 1
             termination = "converged: graduated non-convexity finished"
             history.append(Iteration(1, float(edges.error(best)), 0.0, float("nan"), time.perf_counter() - start))
         else:
-            current = initial_cost
-            while iterations < params.max_iters:
-                # a copy: values() refers into the optimizer's state, which the next iterate() replaces
-                before = gtsam.Values(opt.values()) if optimizer != "lm" else None  # LM never steps uphill
-                opt.iterate()
-                iterations += 1
-                new = float(opt.error())  # includes the gauge priors, ~0 (see the module docstring)
-                lam = float(opt.lambda_()) if optimizer == "lm" else 0.0
-                if not new <= current and optimizer != "lm":  # GN or Dogleg stepped uphill (or to NaN)
-                    kept = before
-                    termination = "diverged: cost increased"
-                    history.append(Iteration(iterations, current, lam, float("nan"), time.perf_counter() - start))
-                    if progress:
-                        progress(history[-1])
-                    break
-                history.append(Iteration(iterations, new, lam, float("nan"), time.perf_counter() - start))
-                if progress:
-                    progress(history[-1])
-                if optimizer == "lm" and lam >= params.lambda_upper:
-                    termination = "lambda limit"
-                    break
-                if gtsam.checkConvergence(params.relative_tol, params.absolute_tol, params.error_tol, current, new):
-                    termination = converged(params, current, new) or "converged: absolute decrease"
-                    break
-                current = new
+            termination, best = _iterate(opt, optimizer, params, history, progress, start)
     except KeyboardInterrupt:
         termination = "interrupted"
-    if optimizer != "gnc" and iterations:
-        best = kept if kept is not None else gtsam.Values(opt.values())
+        if optimizer != "gnc" and len(history) > 1:
+            best = gtsam.Values(opt.values())
     poses = from_values(graph, best)
-    if iterations:
+    if len(history) > 1:
         poses[gauge] = graph.poses[gauge]  # the soft gauge priors let them move a little: hold them exactly
         cost = float(edges.error(to_values(graph.with_poses(poses))))  # the cost of the poses returned
         last = history[-1]  # the last entry: the edges' cost alone

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import gtsam
 import numpy as np
@@ -66,6 +66,17 @@ class _Group:
     a_views: list
     b_views: list
     factors: list  # keeps the C++ factors (and so the buffers) alive
+
+
+class _Trial(NamedTuple):
+    """A step tried at one damping: accepted or not, whether the search should stop, and the
+    poses, cost and step norm after it (the old ones when it was not accepted)."""
+
+    accepted: bool
+    stop: bool
+    poses: np.ndarray
+    cost: float
+    step_norm: float
 
 
 def _plan(factor_set: FactorSet, variable: np.ndarray) -> list[_Group]:
@@ -308,69 +319,67 @@ class LevenbergMarquardt:
         return out
 
     # -- the loop ------------------------------------------------------------
+    def _trial(self, lins: list[Linearization], poses: np.ndarray, cost: float, lam: float) -> _Trial:
+        """Solve for the step at damping ``lam`` and judge it as GTSAM does (model fidelity)."""
+        p = self.params
+        delta = self._solve(lam)
+        if delta is None:
+            return _Trial(False, False, poses, cost, 0.0)
+        old_lin, lin_decrease = self._linearized_decrease(lins, delta)
+        if lin_decrease < 0:
+            return _Trial(False, False, poses, cost, 0.0)
+        trial = self._retract(poses, delta)
+        trial_cost = self._cost(trial)
+        change = cost - trial_cost
+        accepted = lin_decrease > np.finfo(float).eps * old_lin and change / lin_decrease > p.min_model_fidelity
+        stop = abs(change) < p.relative_tol * cost
+        if accepted:
+            return _Trial(True, stop, trial, trial_cost, float(np.linalg.norm(delta)))
+        return _Trial(False, stop, poses, cost, 0.0)
+
+    def _iterate(self, poses: np.ndarray, cost: float, lam: float) -> tuple[_Trial, float, bool]:
+        """One outer iteration: linearise, then raise the damping until a step is accepted, the
+        cost stops changing, or lambda reaches its limit.  (trial, new lambda, limit reached)."""
+        p = self.params
+        lins = self._linearize(poses)
+        while True:
+            trial = self._trial(lins, poses, cost, lam)
+            if trial.accepted:
+                return trial, max(p.lambda_lower, lam / p.lambda_factor), False
+            if trial.stop:
+                return trial, lam, False
+            lam *= p.lambda_factor
+            if lam >= p.lambda_upper:
+                return trial, lam, True
+
     def run(self, progress: ProgressCallback | None = None) -> Result:
+        """Optimise from the given poses; the fixed poses come back exactly as given."""
         p = self.params
         start = time.perf_counter()
         poses = self._poses
-        cost = initial_cost = self._cost(poses)
+        cost = self._cost(poses)
         if not np.isfinite(cost):
             raise FloatingPointError(f"the cost at the start is not finite ({cost})")
         lam = p.lambda_initial
         history = [Iteration(0, cost, lam, 0.0, 0.0)]
         if progress:
             progress(history[0])
-        termination = "max iterations"
+        termination = None
         if self.n_free == 0:
             termination = "nothing to optimise"
         elif cost <= p.error_tol:
             termination = "converged: cost below tolerance"
-        iterations = 0
         try:
-            while iterations < p.max_iters and termination == "max iterations":
-                lins = self._linearize(poses)
-                accepted = stop_search = False
-                new_cost, step_norm, new_poses = cost, 0.0, poses
-                while True:
-                    delta = self._solve(lam)
-                    fidelity = 0.0
-                    if delta is not None:
-                        old_lin, lin_decrease = self._linearized_decrease(lins, delta)
-                        if lin_decrease >= 0:
-                            trial = self._retract(poses, delta)
-                            trial_cost = self._cost(trial)
-                            change = cost - trial_cost
-                            if lin_decrease > np.finfo(float).eps * old_lin:
-                                fidelity = change / lin_decrease
-                                accepted = fidelity > p.min_model_fidelity
-                            if abs(change) < p.relative_tol * cost:
-                                stop_search = True
-                            if accepted:
-                                new_cost, new_poses = trial_cost, trial
-                                step_norm = float(np.linalg.norm(delta))
-                    if accepted:
-                        lam = max(p.lambda_lower, lam / p.lambda_factor)
-                        break
-                    if stop_search:
-                        break
-                    lam *= p.lambda_factor
-                    if lam >= p.lambda_upper:
-                        termination = "lambda limit"
-                        break
-                iterations += 1
-                previous = cost
-                if accepted:
-                    poses, cost = new_poses, new_cost
-                history.append(Iteration(iterations, cost, lam, step_norm, time.perf_counter() - start))
+            while termination is None and len(history) <= p.max_iters:
+                trial, lam, limit = self._iterate(poses, cost, lam)
+                previous, poses, cost = cost, trial.poses, trial.cost
+                history.append(Iteration(len(history), cost, lam, trial.step_norm, time.perf_counter() - start))
                 if progress:
                     progress(history[-1])
-                if termination == "lambda limit":
-                    break
-                reason = converged(p, previous, cost)
-                if reason:
-                    termination = reason
-                    break
+                termination = "lambda limit" if limit else converged(p, previous, cost)
         except KeyboardInterrupt:
             termination = "interrupted"
         out = self._frame @ poses
         out[~self._free] = self._given[~self._free]
+        termination = termination or "max iterations"
         return Result.from_history(out, history, termination, time.perf_counter() - start, "posegraph")

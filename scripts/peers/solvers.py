@@ -39,7 +39,7 @@ What each peer minimises (its usual setup; the caller re-evaluates with GTSAM's 
 - ``gtsam``: ``BetweenFactorPose3``/``Pose2`` from the file with a tight prior
   on each gauge pose, ``LevenbergMarquardtOptimizer`` with GTSAM's default
   ``LevenbergMarquardtParams`` (what ``gtsam.readG2o`` + LM gives a user).
-- ``posegraph``: ``posegraph.solve(graph)`` (auto initialisation, document
+- ``posegraph``: ``posegraph.solve(graph)`` (auto initialisation, posegraph
   backend in 3D, gtsam backend in 2D), or with ``init="file"``.
 """
 
@@ -405,7 +405,7 @@ def run_posegraph(data: dict, init: str = "auto", dataset: str | None = None) ->
     from posegraph.optimizer import solve
 
     graph = datasets.load(dataset) if dataset else _graph_from_arrays(data)
-    r = solve(graph, backend="document" if graph.dim == 3 else "gtsam", init=init)
+    r = solve(graph, backend="posegraph", init=init)
     return {"poses": r.poses, "iterations": int(r.iterations), "time": r.time_s, "build": 0.0,
             "own_cost": float(r.final_cost), "own_cost_note": "posegraph final_cost (GTSAM's convention)",
             "termination": r.termination, "init": r.init, "init_time": r.init_time_s}  # fmt: skip
