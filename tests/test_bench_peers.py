@@ -20,17 +20,23 @@ sys.path.insert(0, str(SCRIPTS))
 
 from peers import lie, report, solvers  # noqa: E402
 
-from posegraph.io import datasets  # noqa: E402
 from posegraph.bridge import gtsam_cost  # noqa: E402
+from posegraph.io import datasets  # noqa: E402
 from posegraph.lie import se3  # noqa: E402
+from posegraph.lie.numerical import numerical_jacobian  # noqa: E402
 
 # generic angles (0.2 to 2.4 rad): conventions, not accuracy, are under test here
 XI = np.array([[1.5, -2.0, 0.7, 0.3, -0.4, 0.9], [-3.0, 0.5, 2.0, -1.2, 0.8, 1.9], [0.2, 0.1, -0.3, 0.1, 0.2, -0.1]])
 
 
 def _library(name: str):
-    module = {"jaxlie": "jaxlie", "Sophus": "sophuspy", "pytransform3d": "pytransform3d",
-              "pytransform3d (batched)": "pytransform3d", "GTSAM Pose3": "gtsam"}  # fmt: skip
+    module = {
+        "jaxlie": "jaxlie",
+        "Sophus": "sophuspy",
+        "pytransform3d": "pytransform3d",
+        "pytransform3d (batched)": "pytransform3d",
+        "GTSAM Pose3": "gtsam",
+    }
     if name in module:
         pytest.importorskip(module[name])
     works, why = lie.probe(name, sys.executable)
@@ -46,26 +52,27 @@ def test_lie_adapters_match_posegraph(name: str) -> None:
         t = se3.exp(xi)
         np.testing.assert_allclose(lib.exp(xi), t, atol=1e-12)
         np.testing.assert_allclose(lib.log(t), xi, atol=1e-10)
-        for key, ours in (("left_jacobian", se3.left_jacobian(xi)), ("left_jacobian_inv", se3.left_jacobian_inv(xi)),
-                          ("q_matrix", se3.q_matrix(xi))):  # fmt: skip
+        for key, ours in (
+            ("left_jacobian", se3.left_jacobian(xi)),
+            ("left_jacobian_inv", se3.left_jacobian_inv(xi)),
+            ("q_matrix", se3.q_matrix(xi)),
+        ):
             fn = lib.function(key)
             if fn is not None:
                 np.testing.assert_allclose(fn(xi), ours, atol=1e-10, err_msg=f"{name} {key}")
 
 
-def _numeric_jacobian(cost, params, k, plus, dim, h=1e-6):
-    """Central differences of the residual of ``cost`` along the tangent of parameter block k."""
-    cols = []
-    for a in range(dim):
-        rs = []
-        for s in (h, -h):
-            p = [x.copy() for x in params]
-            p[k] = plus(params[k], s * np.eye(dim)[a])
-            r = np.zeros(cost.num_residuals())
-            cost.Evaluate(p, r, None)
-            rs.append(r)
-        cols.append((rs[0] - rs[1]) / (2 * h))
-    return np.stack(cols, axis=1)
+def _numeric_jacobian(cost, params, k, plus, dim):
+    """Numerical Jacobian of the residual of ``cost`` along the tangent of parameter block k."""
+
+    def residual(d):
+        p = [x.copy() for x in params]
+        p[k] = plus(params[k], d)
+        r = np.zeros(cost.num_residuals())
+        cost.Evaluate(p, r, None)
+        return r
+
+    return numerical_jacobian(residual, np.zeros(dim))
 
 
 def test_ceres_cost_jacobians() -> None:
@@ -100,8 +107,9 @@ def test_ceres_cost_jacobians() -> None:
     jac = [np.zeros(9), np.zeros(9)]
     cost.Evaluate(params, np.zeros(3), jac)
     for k in (0, 1):
-        np.testing.assert_allclose(jac[k].reshape(3, 3), _numeric_jacobian(cost, params, k, lambda p, d: p + d, 3),
-                                   atol=1e-6)  # fmt: skip
+        np.testing.assert_allclose(
+            jac[k].reshape(3, 3), _numeric_jacobian(cost, params, k, lambda p, d: p + d, 3), atol=1e-6
+        )
 
 
 def test_g2o_reads_the_problem_as_its_own_reader_would() -> None:
@@ -127,8 +135,12 @@ def test_child_runs_posegraph_and_gtsam(tmp_path: Path) -> None:
     for peer in ("posegraph", "gtsam"):
         out = tmp_path / f"{peer}.npy"
         job = {"peer": peer, "npz": str(npz), "out": str(out), "dataset": "tinyGrid3D"}
-        proc = subprocess.run([sys.executable, str(SCRIPTS / "peers" / "child.py"), json.dumps(job)],
-                              capture_output=True, text=True, timeout=120)  # fmt: skip
+        proc = subprocess.run(
+            [sys.executable, str(SCRIPTS / "peers" / "child.py"), json.dumps(job)],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         assert proc.returncode == 0, proc.stderr
         stats = json.loads(proc.stdout.strip().splitlines()[-1])
         assert stats["peak_mib"] >= stats["base_mib"] > 0

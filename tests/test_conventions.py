@@ -31,59 +31,71 @@ def poses(seed: int) -> np.ndarray:
     return se3.exp(twists(seed))
 
 
+Z6 = np.zeros(6)
+EYE6 = np.broadcast_to(np.eye(6), (len(ANGLES), 6, 6))
+
+
 @pytest.mark.parametrize("a, b", PAIRS, ids=[f"{a.name}->{b.name}" for a, b in PAIRS])
 def test_tangent_map_is_the_derivative_of_changing_chart(a, b):
-    for t in poses(1):
-        numeric = numerical_jacobian(lambda d: b.local(t, a.perturb(t, d)), np.zeros(6))
-        np.testing.assert_allclose(cv.tangent_map(a, b, t), numeric, atol=TOL, rtol=0)
-        # and back: M_ba M_ab = 1
-        np.testing.assert_allclose(cv.tangent_map(b, a, t) @ cv.tangent_map(a, b, t), np.eye(6), atol=1e-12)
+    t = poses(1)  # all poses at once: the charts and the differences are batched
+    numeric = numerical_jacobian(lambda d: b.local(t, a.perturb(t, d)), Z6)
+    np.testing.assert_allclose(cv.tangent_map(a, b, t), numeric, atol=TOL, rtol=0)
+    # and back: M_ba M_ab = 1
+    np.testing.assert_allclose(cv.tangent_map(b, a, t) @ cv.tangent_map(a, b, t), EYE6[: len(t)], atol=1e-12)
 
 
 @pytest.mark.parametrize("a, b", PAIRS, ids=[f"{a.name}->{b.name}" for a, b in PAIRS])
 def test_covariance_information_and_jacobian_conversions(a, b):
     rng = np.random.default_rng(2)
-    for t in poses(2):
-        g = rng.normal(size=(6, 6))
-        sigma = g @ g.T + np.eye(6)
-        sigma_b = cv.convert_covariance(sigma, a, b, t)
-        np.testing.assert_allclose(cv.convert_covariance(sigma_b, b, a, t), sigma, rtol=1e-10, atol=1e-10)
-        omega_b = cv.convert_information(np.linalg.inv(sigma), a, b, t)
-        np.testing.assert_allclose(omega_b, np.linalg.inv(sigma_b), rtol=1e-8, atol=1e-8)
-        # a Jacobian w.r.t. the pose: of the between error against a fixed other pose
-        other, z = se3.exp(rng.normal(size=6)), se3.exp(rng.normal(size=6) * 0.3)
-        f = lambda tt: se3.log(se3.inverse(other @ z) @ tt)  # noqa: E731
-        h_a = numerical_jacobian(lambda d: f(a.perturb(t, d)), np.zeros(6))
-        h_b = numerical_jacobian(lambda d: f(b.perturb(t, d)), np.zeros(6))
-        np.testing.assert_allclose(cv.convert_jacobian(h_a, a, b, t), h_b, atol=TOL * max(1, np.abs(h_b).max()))
-        v = rng.normal(size=6)
-        np.testing.assert_allclose(cv.convert_vector(cv.convert_vector(v, a, b, t), b, a, t), v, atol=1e-10)
+    t = poses(2)
+    draws = [(rng.normal(size=(6, 6)), rng.normal(size=6), rng.normal(size=6) * 0.3, rng.normal(size=6)) for _ in t]
+    g, other, z, v = (np.stack(x) for x in zip(*draws))
+    sigma = g @ np.swapaxes(g, 1, 2) + np.eye(6)
+    sigma_b = cv.convert_covariance(sigma, a, b, t)
+    np.testing.assert_allclose(cv.convert_covariance(sigma_b, b, a, t), sigma, rtol=1e-10, atol=1e-10)
+    omega_b = cv.convert_information(np.linalg.inv(sigma), a, b, t)
+    np.testing.assert_allclose(omega_b, np.linalg.inv(sigma_b), rtol=1e-8, atol=1e-8)
+    # a Jacobian w.r.t. the pose: of the between error against a fixed other pose
+    base = se3.inverse(se3.exp(other) @ se3.exp(z))
+
+    def f(tt):
+        return se3.log(base @ tt)
+
+    h_a = numerical_jacobian(lambda d: f(a.perturb(t, d)), Z6)
+    h_b = numerical_jacobian(lambda d: f(b.perturb(t, d)), Z6)
+    scale = np.maximum(1, np.abs(h_b).max(axis=(1, 2)))[:, None, None]  # per pose
+    np.testing.assert_allclose(cv.convert_jacobian(h_a, a, b, t) / scale, h_b / scale, atol=TOL, rtol=1e-7)
+    np.testing.assert_allclose(cv.convert_vector(cv.convert_vector(v, a, b, t), b, a, t), v, atol=1e-10)
 
 
 @pytest.mark.parametrize("c", CHARTS, ids=[c.name for c in CHARTS])
 def test_exp_and_log_jacobians_of_each_chart(c):
-    for xi_sheet in twists(3):
-        xi = c.from_sheet(xi_sheet)
-        t = c.exp(xi)
-        numeric_exp = numerical_jacobian(lambda d: c.local(t, c.exp(xi + d)), np.zeros(6))
-        np.testing.assert_allclose(c.exp_jacobian(xi), numeric_exp, atol=TOL, rtol=0)
-        if np.linalg.norm(xi_sheet[3:]) < np.pi - 1e-3:  # log is continuous there
-            numeric_log = numerical_jacobian(lambda d: c.log(c.perturb(t, d)), np.zeros(6))
-            np.testing.assert_allclose(c.log_jacobian(t), numeric_log, atol=TOL, rtol=0)
-        np.testing.assert_allclose(c.log_jacobian(t) @ c.exp_jacobian(xi), np.eye(6), atol=1e-10)
+    xi_sheet = twists(3)
+    xi = c.from_sheet(xi_sheet)
+    t = c.exp(xi)
+    numeric_exp = numerical_jacobian(lambda d: c.local(t, c.exp(xi + d)), Z6)
+    np.testing.assert_allclose(c.exp_jacobian(xi), numeric_exp, atol=TOL, rtol=0)
+    inside = np.linalg.norm(xi_sheet[:, 3:], axis=1) < np.pi - 1e-3  # log is continuous there
+    numeric_log = numerical_jacobian(lambda d: c.log(c.perturb(t[inside], d)), Z6)
+    np.testing.assert_allclose(c.log_jacobian(t[inside]), numeric_log, atol=TOL, rtol=0)
+    np.testing.assert_allclose(c.log_jacobian(t) @ c.exp_jacobian(xi), EYE6[: len(t)], atol=1e-10)
 
 
 @pytest.mark.parametrize("c", CHARTS, ids=[c.name for c in CHARTS])
 def test_between_jacobians_in_each_chart(c):
     rng = np.random.default_rng(4)
-    for t in poses(4):
-        tj = t @ se3.exp(rng.normal(size=6))
-        z = se3.inverse(t) @ tj @ se3.exp(rng.normal(size=6) * 0.2)
-        e, hi, hj = cv.between_jacobians(c, t, tj, z)
-        f = lambda ti, tjj: c.from_sheet(se3.log(se3.inverse(ti @ z) @ tjj))  # noqa: E731
-        np.testing.assert_allclose(e, f(t, tj), atol=1e-14)
-        np.testing.assert_allclose(hi, numerical_jacobian(lambda d: f(c.perturb(t, d), tj), np.zeros(6)), atol=TOL)
-        np.testing.assert_allclose(hj, numerical_jacobian(lambda d: f(t, c.perturb(tj, d)), np.zeros(6)), atol=TOL)
+    t = poses(4)
+    steps, noise = (np.stack(x) for x in zip(*[(rng.normal(size=6), rng.normal(size=6) * 0.2) for _ in t]))
+    tj = t @ se3.exp(steps)
+    z = se3.inverse(t) @ tj @ se3.exp(noise)
+    e, hi, hj = cv.between_jacobians(c, t, tj, z)
+
+    def f(ti, tjj):
+        return c.from_sheet(se3.log(se3.inverse(ti @ z) @ tjj))
+
+    np.testing.assert_allclose(e, f(t, tj), atol=1e-14)
+    np.testing.assert_allclose(hi, numerical_jacobian(lambda d: f(c.perturb(t, d), tj), Z6), atol=TOL)
+    np.testing.assert_allclose(hj, numerical_jacobian(lambda d: f(t, c.perturb(tj, d)), Z6), atol=TOL)
 
 
 def test_gtsam_chart_is_gtsams_pose3():

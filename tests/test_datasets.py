@@ -5,7 +5,6 @@ from __future__ import annotations
 import gzip
 import hashlib
 import os
-import re
 import subprocess
 import sys
 import warnings
@@ -13,10 +12,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import quiet
 
-from posegraph.io import datasets
 from posegraph.errors import InputError, InputWarning
 from posegraph.graph import PoseGraph
+from posegraph.io import datasets
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED_README = ROOT.parent / "shared" / "datasets" / "README.md"
@@ -106,9 +106,7 @@ def test_every_gtsam_example_loads_or_is_refused_clearly() -> None:
         if not entry.name.startswith("gtsam:"):
             continue
         try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", InputWarning)
-                graph = datasets.load(entry.name)
+            graph = quiet(datasets.load, entry.name)
         except InputError as err:
             assert "\n" not in str(err) and str(err).startswith(entry.name)
             refused += 1
@@ -120,9 +118,7 @@ def test_every_gtsam_example_loads_or_is_refused_clearly() -> None:
 
 def test_gtsam_sphere2500_toro_file_is_the_same_graph_as_the_g2o_one() -> None:
     """Same measurements (up to the file's 6 digits); the composed guess starts at the identity."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", InputWarning)
-        toro = datasets.load("gtsam:sphere2500")
+    toro = quiet(datasets.load, "gtsam:sphere2500")
     g2o = datasets.load("sphere2500")
     assert toro.num_edges == g2o.num_edges
 
@@ -146,8 +142,11 @@ def test_datasets_dir_is_data_not_a_package() -> None:
 
 @pytest.mark.skipif(os.environ.get("POSEGRAPH_TEST_WHEEL") != "1", reason="set POSEGRAPH_TEST_WHEEL=1 (slow)")
 def test_wheel_carries_the_datasets(tmp_path: Path) -> None:
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", str(ROOT), "-w", str(tmp_path)],
-                   check=True, capture_output=True)
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", str(ROOT), "-w", str(tmp_path)],
+        check=True,
+        capture_output=True,
+    )
     import zipfile
 
     (wheel,) = tmp_path.glob("posegraph-*.whl")

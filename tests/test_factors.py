@@ -7,6 +7,16 @@ from __future__ import annotations
 import gtsam
 import numpy as np
 import pytest
+from helpers import (
+    JAC_TOL,
+    adapter_jacobians,
+    check_adapter,
+    gtsam_values,
+    numerical_factor_jacobians,
+    numerical_gtsam_jacobian,
+    random_poses,
+    twists,
+)
 
 from factors import (
     BetweenFactors,
@@ -20,24 +30,6 @@ from factors import (
 from posegraph.bridge import custom_factors, robust_estimator
 from posegraph.lie import charts, se3
 
-H = 1e-6  # central-difference step
-JAC_TOL = 2e-7  # central differences with h = 1e-6 are good to ~1e-9 times the curvature
-
-
-def unit(rng, m):
-    v = rng.normal(size=(m, 3))
-    return v / np.linalg.norm(v, axis=1, keepdims=True)
-
-
-def twists(rng, m, angles, rho_scale=2.0):
-    angles = np.broadcast_to(np.asarray(angles, dtype=float), (m,))
-    return np.concatenate([rng.normal(scale=rho_scale, size=(m, 3)), angles[:, None] * unit(rng, m)], axis=1)
-
-
-def random_poses(rng, m):
-    return se3.exp(twists(rng, m, rng.uniform(0, np.pi, m), rho_scale=5.0))
-
-
 RELATIVE_ANGLES = [0.0, 1e-9, 1e-4, 0.5, 2.0, 3.0, np.pi - 1e-4]
 
 
@@ -46,28 +38,6 @@ def sqrt_info(rng, m):
     a = rng.normal(size=(m, 6, 6))
     omega = a @ np.swapaxes(a, 1, 2) + 6 * np.eye(6)
     return np.swapaxes(np.linalg.cholesky(omega), 1, 2)
-
-
-def numerical_local_jacobians(factors, touched, side="left"):
-    """Central differences of e with respect to exp(d^) T (left) or T exp(d^) (right) of each
-    touched slot: (m, k, 6, 6)."""
-    m, k = touched.shape[:2]
-    out = np.zeros((m, k, 6, 6))
-    for s in range(k):
-        for d in range(6):
-            step = np.zeros(6)
-            step[d] = H
-            plus, minus = touched.copy(), touched.copy()
-            if side == "left":
-                plus[:, s] = se3.exp(step) @ touched[:, s]
-                minus[:, s] = se3.exp(-step) @ touched[:, s]
-            else:
-                plus[:, s] = touched[:, s] @ se3.exp(step)
-                minus[:, s] = touched[:, s] @ se3.exp(-step)
-            e_plus = factors._local(plus, jacobians=False)[0]
-            e_minus = factors._local(minus, jacobians=False)[0]
-            out[:, s, :, d] = (e_plus - e_minus) / (2 * H)
-    return out
 
 
 def between_case(rng, m, relative_angle, residual_angle):
@@ -80,15 +50,22 @@ def between_case(rng, m, relative_angle, residual_angle):
     return f, poses
 
 
+def assert_left_jacobians_match_differences(f, poses):
+    """The set's left-chart Jacobians against the numerical ones, to JAC_TOL; returns e."""
+    e, h = f.jacobians(poses)
+    np.testing.assert_allclose(h, numerical_factor_jacobians(f, poses[f.keys]), atol=JAC_TOL, rtol=0)
+    return e
+
+
 # ------------------------------------------------------- left-chart Jacobians ---
+
 
 @pytest.mark.parametrize("relative_angle", RELATIVE_ANGLES)
 @pytest.mark.parametrize("residual_angle", [0.0, 1e-3, 0.5, 2.5])
 def test_between_jacobians_match_differences(relative_angle, residual_angle):
     rng = np.random.default_rng(1)
     f, poses = between_case(rng, 8, relative_angle, residual_angle)
-    e, h = f.jacobians(poses)
-    np.testing.assert_allclose(h, numerical_local_jacobians(f, poses[f.keys]), atol=JAC_TOL, rtol=0)
+    e = assert_left_jacobians_match_differences(f, poses)
     np.testing.assert_allclose(np.linalg.norm(e[:, 3:], axis=1), residual_angle, atol=1e-9)
 
 
@@ -98,8 +75,7 @@ def test_prior_jacobians_match_differences(residual_angle):
     t = random_poses(rng, 8)
     z = t @ se3.exp(twists(rng, 8, residual_angle, rho_scale=0.5))
     f = PriorFactors(i=np.arange(8), measured=z, sqrt_information=sqrt_info(rng, 8))
-    _, h = f.jacobians(t)
-    np.testing.assert_allclose(h, numerical_local_jacobians(f, t[f.keys]), atol=JAC_TOL, rtol=0)
+    assert_left_jacobians_match_differences(f, t)
 
 
 def interpolation_case(rng, m, span_angle, alpha):
@@ -118,15 +94,14 @@ def interpolation_case(rng, m, span_angle, alpha):
 def test_interpolation_jacobians_match_differences(alpha, span_angle):
     rng = np.random.default_rng(3)
     f, poses = interpolation_case(rng, 6, span_angle, alpha)
-    _, h = f.jacobians(poses)
-    np.testing.assert_allclose(h, numerical_local_jacobians(f, poses[f.keys]), atol=JAC_TOL, rtol=0)
+    assert_left_jacobians_match_differences(f, poses)
 
 
 @pytest.mark.parametrize("span_angle", [0.0, 1e-6, 1.0, 3.0])
 def test_interpolated_between_jacobians_match_differences(span_angle):
     rng = np.random.default_rng(4)
     m = 6
-    states = np.concatenate([random_poses(rng, m)] * 1)
+    states = random_poses(rng, m)
     s2 = se3.exp(twists(rng, m, span_angle)) @ states
     s3 = se3.exp(twists(rng, m, span_angle)) @ s2
     poses = np.concatenate([states, s2, s3])
@@ -136,11 +111,31 @@ def test_interpolated_between_jacobians_match_differences(span_angle):
     tb = se3.interpolate(s2, s3, alpha_b)
     z = se3.inverse(ta) @ tb @ se3.exp(twists(rng, m, 0.2, rho_scale=0.1))
     f = InterpolatedBetweenFactors(
-        a1=idx, a2=idx + m, alpha_a=alpha_a, b1=idx + m, b2=idx + 2 * m, alpha_b=alpha_b,
-        measured=z, sqrt_information=sqrt_info(rng, m),
-    )  # fmt: skip
+        a1=idx,
+        a2=idx + m,
+        alpha_a=alpha_a,
+        b1=idx + m,
+        b2=idx + 2 * m,
+        alpha_b=alpha_b,
+        measured=z,
+        sqrt_information=sqrt_info(rng, m),
+    )
+    assert_left_jacobians_match_differences(f, poses)
+
+
+def test_the_judge_refuses_near_misses_and_the_other_chart():
+    """The comparisons above can fail: the right-chart Jacobians, or the left ones off by 3 JAC_TOL
+    in one entry, do not pass; the numerical Jacobians themselves are far closer than JAC_TOL."""
+    rng = np.random.default_rng(15)
+    f, poses = between_case(rng, 8, 1.0, 0.5)
     _, h = f.jacobians(poses)
-    np.testing.assert_allclose(h, numerical_local_jacobians(f, poses[f.keys]), atol=JAC_TOL, rtol=0)
+    num = numerical_factor_jacobians(f, poses[f.keys])
+    assert np.abs(h - num).max() < JAC_TOL / 100
+    near = h.copy()
+    near[3, 1, 2, 4] += 3 * JAC_TOL
+    for wrong in (near, charts.left_to_right_jacobian(h, poses[f.keys])):
+        with pytest.raises(AssertionError):
+            np.testing.assert_allclose(wrong, num, atol=JAC_TOL, rtol=0)
 
 
 def test_interpolation_at_ends_is_a_prior_and_between_is_consistent():
@@ -148,20 +143,12 @@ def test_interpolation_at_ends_is_a_prior_and_between_is_consistent():
     f, poses = interpolation_case(rng, 10, 1.5, 0.0)
     prior = PriorFactors(i=f.i1, measured=f.measured, sqrt_information=f.sqrt_information)
     np.testing.assert_allclose(f.costs(poses), prior.costs(poses), rtol=1e-12)
-    f1 = InterpolationFactors(
-        i1=f.i1, i2=f.i2, alpha=1.0, measured=f.measured, sqrt_information=f.sqrt_information
-    )
+    f1 = InterpolationFactors(i1=f.i1, i2=f.i2, alpha=1.0, measured=f.measured, sqrt_information=f.sqrt_information)
     prior2 = PriorFactors(i=f.i2, measured=f.measured, sqrt_information=f.sqrt_information)
     np.testing.assert_allclose(f1.costs(poses), prior2.costs(poses), rtol=1e-10)
 
 
 # ----------------------------------------------- against GTSAM's own factors ---
-
-def gtsam_values(poses):
-    values = gtsam.Values()
-    for k, t in enumerate(poses):
-        values.insert(k, gtsam.Pose3(t))
-    return values
 
 
 @pytest.mark.parametrize("angle", [0.0, 1e-12, 1e-8, 1e-4, 0.5, 2.0, 3.0, np.pi - 1e-6])
@@ -186,9 +173,11 @@ def test_between_cost_equals_gtsam_between_factor(relative_angle):
     costs = f.costs(poses)
     for k in range(len(f)):
         factor = gtsam.BetweenFactorPose3(
-            int(f.i[k]), int(f.j[k]), gtsam.Pose3(f.measured[k]),
+            int(f.i[k]),
+            int(f.j[k]),
+            gtsam.Pose3(f.measured[k]),
             gtsam.noiseModel.Gaussian.Information(charts.swap_matrix(omega[k])),
-        )  # fmt: skip
+        )
         np.testing.assert_allclose(charts.swap_tangent(e[k]), factor.unwhitenedError(values), atol=1e-12)
         assert costs[k] == pytest.approx(factor.error(values), rel=1e-12)
 
@@ -202,9 +191,10 @@ def test_interpolation_cost_at_ends_equals_gtsam_prior():
         costs = f.costs(poses)
         for k in range(len(f)):
             prior = gtsam.PriorFactorPose3(
-                int(f.keys[k, slot]), gtsam.Pose3(f.measured[k]),
+                int(f.keys[k, slot]),
+                gtsam.Pose3(f.measured[k]),
                 gtsam.noiseModel.Gaussian.Information(charts.swap_matrix(omega[k])),
-            )  # fmt: skip
+            )
             assert costs[k] == pytest.approx(prior.error(values), rel=1e-10)
 
 
@@ -240,58 +230,22 @@ def test_parse_loss():
 
 # ------------------------------------------------------------------ adapter ---
 
-def adapter_jacobians(factor, values, keys):
-    """Whitened A per key and b of one CustomFactor linearised by GTSAM."""
-    jf = factor.linearize(values)
-    a = np.array(jf.getA())  # a copy: getA is a view into jf
-    order = list(jf.keys())
-    return {k: a[:, 6 * order.index(k) : 6 * order.index(k) + 6] for k in keys}, np.array(jf.getb())
-
-
-def numerical_gtsam_jacobian(factor, values, key):
-    """Central differences of the whitened error under GTSAM's retract of one key."""
-    base = values.atPose3(key)
-    cols = []
-    for d in range(6):
-        step = np.zeros(6)
-        step[d] = H
-        v_plus, v_minus = gtsam.Values(values), gtsam.Values(values)
-        v_plus.update(key, base.retract(step))
-        v_minus.update(key, base.retract(-step))
-        cols.append((factor.whitenedError(v_plus) - factor.whitenedError(v_minus)) / (2 * H))
-    return np.stack(cols, axis=1)
-
-
-def check_adapter(factor_set, poses):
-    values = gtsam_values(poses)
-    customs = custom_factors(factor_set)
-    costs = factor_set.costs(poses)
-    for k, custom in enumerate(customs):
-        assert custom.error(values) == pytest.approx(costs[k], rel=1e-12)
-        keys = list(dict.fromkeys(int(x) for x in factor_set.keys[k]))
-        blocks, b = adapter_jacobians(custom, values, keys)
-        np.testing.assert_allclose(-b, custom.whitenedError(values), atol=1e-12)
-        for key in keys:
-            np.testing.assert_allclose(
-                blocks[key], numerical_gtsam_jacobian(custom, values, key), atol=JAC_TOL * 10, rtol=0
-            )
-
 
 @pytest.mark.parametrize("relative_angle", [0.0, 1e-6, 1.0, 3.0])
 def test_between_and_prior_adapters(relative_angle):
     rng = np.random.default_rng(10)
     f, poses = between_case(rng, 4, relative_angle, 0.4)
-    check_adapter(f, poses)
+    check_adapter(f, poses, atol=JAC_TOL * 10)
     z = poses[f.i] @ se3.exp(twists(rng, 4, 0.3))
     prior = PriorFactors(i=f.i, measured=z, sqrt_information=f.sqrt_information)
-    check_adapter(prior, poses)
+    check_adapter(prior, poses, atol=JAC_TOL * 10)
 
 
 @pytest.mark.parametrize("alpha", [0.0, 0.3, 1.0])
 def test_interpolation_adapter(alpha):
     rng = np.random.default_rng(11)
     f, poses = interpolation_case(rng, 4, 2.5, alpha)
-    check_adapter(f, poses)
+    check_adapter(f, poses, atol=JAC_TOL * 10)
 
 
 def test_interpolated_between_adapter_with_shared_states():
@@ -300,11 +254,32 @@ def test_interpolated_between_adapter_with_shared_states():
     # the two instants share state 1: keys (0, 1, 1, 2); and one factor inside a single pair: (0, 1, 0, 1)
     z = se3.exp(twists(rng, 2, 0.4))
     f = InterpolatedBetweenFactors(
-        a1=np.array([0, 0]), a2=np.array([1, 1]), alpha_a=np.array([0.3, 0.2]),
-        b1=np.array([1, 0]), b2=np.array([2, 1]), alpha_b=np.array([0.6, 0.9]),
-        measured=z, sqrt_information=sqrt_info(rng, 2),
-    )  # fmt: skip
-    check_adapter(f, poses)
+        a1=np.array([0, 0]),
+        a2=np.array([1, 1]),
+        alpha_a=np.array([0.3, 0.2]),
+        b1=np.array([1, 0]),
+        b2=np.array([2, 1]),
+        alpha_b=np.array([0.6, 0.9]),
+        measured=z,
+        sqrt_information=sqrt_info(rng, 2),
+    )
+    check_adapter(f, poses, atol=JAC_TOL * 10)
+
+
+def test_the_gtsam_judge_refuses_the_sheets_order():
+    """The adapter's blocks pass the numerical judge under GTSAM's retract; the same blocks with
+    the tangent read in the sheet's order [rho, phi] (a convention slip) do not."""
+    rng = np.random.default_rng(16)
+    f, poses = between_case(rng, 4, 1.0, 0.4)
+    values = gtsam_values(poses)
+    for k, custom in enumerate(custom_factors(f)):
+        keys = [int(f.i[k]), int(f.j[k])]
+        blocks, _ = adapter_jacobians(custom, values, keys)
+        for key in keys:
+            num = numerical_gtsam_jacobian(custom, values, key)
+            np.testing.assert_allclose(blocks[key], num, atol=JAC_TOL * 10, rtol=0)
+            with pytest.raises(AssertionError):
+                np.testing.assert_allclose(charts.swap_tangent(blocks[key]), num, atol=JAC_TOL * 10, rtol=0)
 
 
 def test_take_and_validation():
@@ -314,11 +289,17 @@ def test_take_and_validation():
     np.testing.assert_array_equal(sub.i, f.i[[1, 4]])
     np.testing.assert_allclose(sub.costs(poses), f.costs(poses)[[1, 4]])
     with pytest.raises(ValueError, match="measured"):
-        BetweenFactors(i=np.arange(2), j=np.arange(2), measured=np.zeros((2, 3, 3)), sqrt_information=np.zeros((2, 6, 6)))
+        BetweenFactors(
+            i=np.arange(2), j=np.arange(2), measured=np.zeros((2, 3, 3)), sqrt_information=np.zeros((2, 6, 6))
+        )
     with pytest.raises(ValueError, match="sqrt_information"):
-        BetweenFactors(i=np.arange(2), j=np.arange(2), measured=np.zeros((2, 4, 4)), sqrt_information=np.zeros((3, 6, 6)))
+        BetweenFactors(
+            i=np.arange(2), j=np.arange(2), measured=np.zeros((2, 4, 4)), sqrt_information=np.zeros((3, 6, 6))
+        )
     with pytest.raises(ValueError, match="integer"):
-        BetweenFactors(i=np.zeros(2), j=np.arange(2), measured=np.zeros((2, 4, 4)), sqrt_information=np.zeros((2, 6, 6)))
+        BetweenFactors(
+            i=np.zeros(2), j=np.arange(2), measured=np.zeros((2, 4, 4)), sqrt_information=np.zeros((2, 6, 6))
+        )
 
 
 @pytest.mark.parametrize("kind", ["between", "interpolation"])
@@ -333,4 +314,4 @@ def test_batched_jacobians_in_the_right_chart(kind, angle):
     touched = poses[f.keys]
     _, h_left = f.jacobians(poses)
     h_right = charts.left_to_right_jacobian(h_left, touched)
-    np.testing.assert_allclose(h_right, numerical_local_jacobians(f, touched, side="right"), atol=JAC_TOL * 10, rtol=0)
+    np.testing.assert_allclose(h_right, numerical_factor_jacobians(f, touched, side="right"), atol=JAC_TOL * 10, rtol=0)

@@ -8,11 +8,12 @@ import gtsam
 import numpy as np
 import pytest
 from gtsam.utils.numerical_derivative import numericalDerivative21, numericalDerivative22
+from helpers import gtsam_poses, gtsam_values
 
 from factors import BetweenFactors, InterpolationFactors
 from posegraph.bridge import custom_factors
-from posegraph.lie import charts, se3
 from posegraph.graph.synthetic import SHAPES, make_graph
+from posegraph.lie import charts, se3
 
 
 def lm(graph: gtsam.NonlinearFactorGraph, initial: gtsam.Values) -> gtsam.Values:
@@ -21,17 +22,6 @@ def lm(graph: gtsam.NonlinearFactorGraph, initial: gtsam.Values) -> gtsam.Values
     params.setAbsoluteErrorTol(1e-15)
     params.setMaxIterations(200)
     return gtsam.LevenbergMarquardtOptimizer(graph, initial, params).optimize()
-
-
-def values_of(poses: np.ndarray) -> gtsam.Values:
-    values = gtsam.Values()
-    for k, t in enumerate(poses):
-        values.insert(k, gtsam.Pose3(t))
-    return values
-
-
-def poses_of(values: gtsam.Values, n: int) -> np.ndarray:
-    return np.stack([values.atPose3(k).matrix() for k in range(n)])
 
 
 def gauge(graph: gtsam.NonlinearFactorGraph, pose: np.ndarray) -> None:
@@ -46,8 +36,8 @@ def assert_same_optimum(builtin, custom, initial, truth):
     assert cost_b == pytest.approx(cost_a, rel=1e-9)
     assert builtin.error(initial) == pytest.approx(custom.error(initial), rel=1e-12)
     assert cost_a < 0.5 * builtin.error(initial)  # it did optimise,
-    assert cost_a <= builtin.error(values_of(truth))  # to a minimum at least as low as the truth
-    pa, pb = poses_of(a, n), poses_of(b, n)
+    assert cost_a <= builtin.error(gtsam_values(truth))  # to a minimum at least as low as the truth
+    pa, pb = gtsam_poses(a, n), gtsam_poses(b, n)
     np.testing.assert_allclose(pb, pa, atol=1e-7, rtol=0)
     return cost_a
 
@@ -61,17 +51,19 @@ def test_between_factors_reach_gtsam_optimum(shape):
     for k in range(g.num_edges):
         builtin.add(
             gtsam.BetweenFactorPose3(
-                int(g.edge_i[k]), int(g.edge_j[k]), gtsam.Pose3(g.measured[k]),
+                int(g.edge_i[k]),
+                int(g.edge_j[k]),
+                gtsam.Pose3(g.measured[k]),
                 gtsam.noiseModel.Gaussian.Information(omega_g[k]),
             )
-        )  # fmt: skip
+        )
     ours = BetweenFactors(i=g.edge_i, j=g.edge_j, measured=g.measured, sqrt_information=g.sqrt_information())
     custom = gtsam.NonlinearFactorGraph()
     for f in custom_factors(ours):
         custom.add(f)
     gauge(builtin, g.poses[0])
     gauge(custom, g.poses[0])
-    initial = values_of(g.poses)
+    initial = gtsam_values(g.poses)
     assert ours.cost(g.poses) == pytest.approx(builtin.error(initial), rel=1e-9)  # the gauge prior is 0 at the start
     assert_same_optimum(builtin, custom, initial, synth.truth)
 
@@ -127,7 +119,9 @@ def test_interpolation_factors_mixed_with_builtin_reach_the_same_optimum():
     graph_ref = gtsam.NonlinearFactorGraph(builtin_part)
     model_ref = gtsam.noiseModel.Diagonal.Sigmas(charts.swap_tangent(sigma))
     for k in range(len(instants)):
-        graph_ref.add(_interpolation_factor_gtsam_side(int(left[k]), int(left[k]) + 1, float(alpha[k]), z[k], model_ref))
+        graph_ref.add(
+            _interpolation_factor_gtsam_side(int(left[k]), int(left[k]) + 1, float(alpha[k]), z[k], model_ref)
+        )
 
-    initial = values_of(truth[keyframes] @ se3.exp(rng.normal(size=(n_states, 6)) * 0.05))
+    initial = gtsam_values(truth[keyframes] @ se3.exp(rng.normal(size=(n_states, 6)) * 0.05))
     assert_same_optimum(graph_ref, graph_ours, initial, truth[keyframes])

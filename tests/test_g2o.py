@@ -12,26 +12,20 @@ from pathlib import Path
 import gtsam
 import numpy as np
 import pytest
+from helpers import quiet
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from posegraph.io import datasets
+from posegraph.bridge import gtsam_cost, gtsam_information, to_gtsam, to_values
 from posegraph.errors import InputError, InputWarning
 from posegraph.graph import PoseGraph
-from posegraph.bridge import gtsam_cost, gtsam_information, to_gtsam, to_values
-from posegraph.io import format_g2o, parse_g2o, read_g2o, write_g2o
+from posegraph.io import datasets, format_g2o, parse_g2o, read_g2o, write_g2o
 from posegraph.lie import rotations as rot
 from posegraph.lie import se3
 
 GTSAM_DATA = datasets.gtsam_data_dir()
 ARRAYS = ("ids", "poses", "edge_i", "edge_j", "measured", "information")
 SWAP = np.array([3, 4, 5, 0, 1, 2])
-
-
-def quiet(fn, *args, **kwargs):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", InputWarning)
-        return fn(*args, **kwargs)
 
 
 def same_graph(a: PoseGraph, b: PoseGraph) -> bool:
@@ -111,9 +105,18 @@ def test_cost_at_initial_guess_equals_gtsam_readG2o(name: str, tmp_path: Path) -
         assert np.array_equal(gposes, graph.poses)
 
 
-@pytest.mark.parametrize("name, dim", [("pose3example.txt", 3), ("pose3example-offdiagonal.txt", 3),
-                                       ("sphere2500.txt", 3), ("pose2example.txt", 2), ("w100_30.g2o", 2),
-                                       ("toyExample.g2o", 3), ("w20000.txt", 2)])
+@pytest.mark.parametrize(
+    "name, dim",
+    [
+        ("pose3example.txt", 3),
+        ("pose3example-offdiagonal.txt", 3),
+        ("sphere2500.txt", 3),
+        ("pose2example.txt", 2),
+        ("w100_30.g2o", 2),
+        ("toyExample.g2o", 3),
+        ("w20000.txt", 2),
+    ],
+)
 def test_gtsam_example_files_give_gtsam_cost(name: str, dim: int) -> None:
     path = GTSAM_DATA / name
     graph = quiet(read_g2o, path)
@@ -239,9 +242,16 @@ def test_graph_built_in_memory_writes_and_reads_back(tmp_path: Path) -> None:
     rng = np.random.default_rng(2)
     poses = se3.exp(rng.normal(size=(4, 6)))
     i, j = np.array([0, 1, 2, 0]), np.array([1, 2, 3, 3])
-    graph = PoseGraph(dim=3, ids=np.array([10, 11, 12, 13]), poses=poses, edge_i=i, edge_j=j,
-                      measured=se3.inverse(poses[i]) @ poses[j], information=np.tile(np.eye(6) * 4, (4, 1, 1)),
-                      fixed=(0,))
+    graph = PoseGraph(
+        dim=3,
+        ids=np.array([10, 11, 12, 13]),
+        poses=poses,
+        edge_i=i,
+        edge_j=j,
+        measured=se3.inverse(poses[i]) @ poses[j],
+        information=np.tile(np.eye(6) * 4, (4, 1, 1)),
+        fixed=(0,),
+    )
     write_g2o(graph, tmp_path / "m.g2o")
     text = (tmp_path / "m.g2o").read_text()
     assert text.count("VERTEX_SE3:QUAT") == 4 and text.count("EDGE_SE3:QUAT") == 4 and "FIX 10" in text
@@ -314,35 +324,58 @@ def field(text_line: str, k: int, value: str) -> str:
 BAD_CASES = {
     "truncated line": (replace_line(TEXT3, 8, E3[: len(E3) // 2]), 8, r"needs 30 fields .* found"),
     "truncated file": (TEXT3[: TEXT3.index(E3) + 40], 8, r"needs 30 fields"),
-    "nan": (replace_line(TEXT3, 3, field(line(TEXT3, 3), 3, "nan")), 3, r"VERTEX_SE3:QUAT field 3 \('nan'\) is not finite"),
+    "nan": (
+        replace_line(TEXT3, 3, field(line(TEXT3, 3), 3, "nan")),
+        3,
+        r"VERTEX_SE3:QUAT field 3 \('nan'\) is not finite",
+    ),
     "inf in information": (replace_line(TEXT3, 9, field(line(TEXT3, 9), 12, "-inf")), 9, "not finite"),
     "overflow": (replace_line(TEXT3, 9, field(line(TEXT3, 9), 5, "1e999")), 9, "not finite"),
     "not a number": (replace_line(TEXT3, 4, field(line(TEXT3, 4), 4, "0.5.1")), 4, r"'0\.5\.1'\) is not a number"),
     "comma decimal": (replace_line(TEXT3, 4, field(line(TEXT3, 4), 4, "0,5")), 4, "is not a number"),
     "inline comment": (replace_line(TEXT3, 4, line(TEXT3, 4) + " # note"), 4, "found 10"),
     "extra field": (replace_line(TEXT3, 9, line(TEXT3, 9) + " 1.0"), 9, "found 31"),
-    "bad matrix": (replace_line(TEXT3, 10, field(line(TEXT3, 10), 10, "-5.0")), 10,
-                   "not symmetric positive definite"),
-    "zero information": (replace_line(TEXT3, 8, " ".join(E3.split(" ")[:10] + ["0"] * 21)), 8,
-                         "not symmetric positive definite"),
-    "duplicate id": (replace_line(TEXT3, 5, field(line(TEXT3, 5), 1, "1")), 5, r"vertex id 1 is defined twice \(first at line 3\)"),
-    "unknown vertex": (replace_line(TEXT3, 11, field(line(TEXT3, 11), 2, "77")), 11, "vertex 77, which has no VERTEX line"),
+    "bad matrix": (replace_line(TEXT3, 10, field(line(TEXT3, 10), 10, "-5.0")), 10, "not symmetric positive definite"),
+    "zero information": (
+        replace_line(TEXT3, 8, " ".join(E3.split(" ")[:10] + ["0"] * 21)),
+        8,
+        "not symmetric positive definite",
+    ),
+    "duplicate id": (
+        replace_line(TEXT3, 5, field(line(TEXT3, 5), 1, "1")),
+        5,
+        r"vertex id 1 is defined twice \(first at line 3\)",
+    ),
+    "unknown vertex": (
+        replace_line(TEXT3, 11, field(line(TEXT3, 11), 2, "77")),
+        11,
+        "vertex 77, which has no VERTEX line",
+    ),
     "self loop": (replace_line(TEXT3, 9, field(line(TEXT3, 9), 2, "1")), 9, "edge from vertex 1 to itself"),
     "fractional id": (replace_line(TEXT3, 3, field(line(TEXT3, 3), 1, "1.5")), 3, "is not a vertex id"),
     "negative id": (replace_line(TEXT3, 3, field(line(TEXT3, 3), 1, "-1")), 3, "is not a vertex id"),
     "huge id": (replace_line(TEXT3, 3, field(line(TEXT3, 3), 1, "1" + "0" * 20)), 3, "is not a vertex id"),
-    "zero quaternion": (replace_line(TEXT3, 2, " ".join(V3.split(" ")[:5] + ["0", "0", "0", "0"])), 2,
-                        "quaternion norm"),
-    "long quaternion": (replace_line(TEXT3, 2, " ".join(V3.split(" ")[:5] + ["0", "0", "0", "1.5"])), 2,
-                        r"quaternion norm 1\.5 is far from 1"),
+    "zero quaternion": (
+        replace_line(TEXT3, 2, " ".join(V3.split(" ")[:5] + ["0", "0", "0", "0"])),
+        2,
+        "quaternion norm",
+    ),
+    "long quaternion": (
+        replace_line(TEXT3, 2, " ".join(V3.split(" ")[:5] + ["0", "0", "0", "1.5"])),
+        2,
+        r"quaternion norm 1\.5 is far from 1",
+    ),
     "mixed 2D/3D": (TEXT3 + "VERTEX_SE2 50 1 2 3\n", 17, "VERTEX_SE2 is a 2D tag but line 2"),
     "FIX unknown": (TEXT3 + "FIX 42\n", 17, "FIX refers to vertex 42"),
     "FIX not an id": (TEXT3 + "FIX x\n", 17, "FIX field 'x' is not a vertex id"),
     "FIX empty": (TEXT3 + "FIX\n", 17, "FIX without a vertex id"),
     "TORO 2D order": ("VERTEX2 0 0 0 0\nVERTEX2 1 1 0 0\nEDGE2 0 1 1 0 0 1 0 1 1 0 0\n", 3, "TORO's order"),
     "NUL byte": (replace_line(TEXT3, 4, line(TEXT3, 4) + "\x00"), 4, "NUL byte"),
-    "earliest line wins": (replace_line(replace_line(TEXT3, 12, E3[:20]), 4, field(line(TEXT3, 4), 2, "x")), 4,
-                           "is not a number"),
+    "earliest line wins": (
+        replace_line(replace_line(TEXT3, 12, E3[:20]), 4, field(line(TEXT3, 4), 2, "x")),
+        4,
+        "is not a number",
+    ),
 }
 
 
@@ -359,13 +392,16 @@ def test_malformed_file_gives_one_clear_line(case: str, tmp_path: Path) -> None:
     assert str(err) == f"{path}:{number}: {err.reason}" and "\n" not in str(err)
 
 
-@pytest.mark.parametrize("content, reason", [
-    (b"", "empty graph"),
-    (b"# only a comment\n\n   \n", "empty graph"),
-    (b"VERTEX_TRACKXYZ 1 0 0 0\n", r"empty graph; 1 lines with other tags \(VERTEX_TRACKXYZ x1\)"),
-    (b"\xff\xfe\x00V", "not UTF-8"),
-    (b"\x1f\x8b\x08\x00garbage", "corrupt gzip data"),
-])
+@pytest.mark.parametrize(
+    "content, reason",
+    [
+        (b"", "empty graph"),
+        (b"# only a comment\n\n   \n", "empty graph"),
+        (b"VERTEX_TRACKXYZ 1 0 0 0\n", r"empty graph; 1 lines with other tags \(VERTEX_TRACKXYZ x1\)"),
+        (b"\xff\xfe\x00V", "not UTF-8"),
+        (b"\x1f\x8b\x08\x00garbage", "corrupt gzip data"),
+    ],
+)
 def test_files_that_are_not_graphs(content: bytes, reason: str, tmp_path: Path) -> None:
     path = tmp_path / "x.g2o"
     path.write_bytes(content)
@@ -394,8 +430,21 @@ def test_input_error_is_one_line_and_picklable() -> None:
 # ------------------------------------------------ documented acceptances ---
 
 
-@pytest.mark.parametrize("variant", ["crlf", "cr", "tabs", "spaces", "bom", "blank lines", "no final newline",
-                                     "gzip", "integral float id", "leading blanks"])
+@pytest.mark.parametrize(
+    "variant",
+    [
+        "crlf",
+        "cr",
+        "tabs",
+        "spaces",
+        "bom",
+        "blank lines",
+        "no final newline",
+        "gzip",
+        "integral float id",
+        "leading blanks",
+    ],
+)
 def test_accepted_variants_read_the_same_graph(variant: str, tmp_path: Path) -> None:
     text = TEXT3
     data = {
@@ -429,9 +478,11 @@ def test_text_and_bytes_sources() -> None:
 
 
 def test_mixed_3d_tags_and_toro_vertices() -> None:
-    text = ("VERTEX3 0 0 0 0 0 0 0\n"
-            "VERTEX_SE3:QUAT 1 1 0 0 0 0 0.2 0.9797958971132712\n"
-            "EDGE3 0 1 1 0 0 0 0 0.4 " + " ".join(["1" if r == c else "0" for r in range(6) for c in range(r, 6)]) + "\n")
+    text = (
+        "VERTEX3 0 0 0 0 0 0 0\n"
+        "VERTEX_SE3:QUAT 1 1 0 0 0 0 0.2 0.9797958971132712\n"
+        "EDGE3 0 1 1 0 0 0 0 0.4 " + " ".join(["1" if r == c else "0" for r in range(6) for c in range(r, 6)]) + "\n"
+    )
     graph = parse_g2o(text)
     assert graph.vertex_tags.tolist() == ["VERTEX3", "VERTEX_SE3:QUAT"]
     assert np.isnan(graph.vertex_params[0, 6])
@@ -446,8 +497,9 @@ def test_quaternion_slightly_off_is_normalised_with_a_warning() -> None:
     with pytest.warns(InputWarning, match=r"1 quaternions were off unit norm .*first at line 2"):
         graph = parse_g2o(text)
     assert np.allclose(graph.poses[0, :3, :3] @ graph.poses[0, :3, :3].T, np.eye(3), atol=1e-15)
-    assert np.array_equal(graph.poses, parse_g2o(TEXT3).poses) or np.allclose(graph.poses, parse_g2o(TEXT3).poses,
-                                                                              atol=1e-15)
+    assert np.array_equal(graph.poses, parse_g2o(TEXT3).poses) or np.allclose(
+        graph.poses, parse_g2o(TEXT3).poses, atol=1e-15
+    )
     assert graph.warnings and "normalised" in graph.warnings[0]
     assert format_g2o(graph).split("\n")[1] == line(text, 2)  # written back as read
     with warnings.catch_warnings():
@@ -507,8 +559,33 @@ def test_spanning_tree_uses_the_earliest_edge_and_inverts_backward_edges() -> No
 
 # ------------------------------------------------------- mutation testing ---
 
-TOKENS = ["nan", "inf", "-inf", "1e400", "abc", "", "0", "-1", "1.5", "0x10", "1_0", "+.5", "9" * 30, "#",
-          "FIX", "EDGE_SE2", "VERTEX_SE3:QUAT", "\t", "\r", "\x0b", "0.0", "-0", "1e-320", "²", "٣"]
+TOKENS = [
+    "nan",
+    "inf",
+    "-inf",
+    "1e400",
+    "abc",
+    "",
+    "0",
+    "-1",
+    "1.5",
+    "0x10",
+    "1_0",
+    "+.5",
+    "9" * 30,
+    "#",
+    "FIX",
+    "EDGE_SE2",
+    "VERTEX_SE3:QUAT",
+    "\t",
+    "\r",
+    "\x0b",
+    "0.0",
+    "-0",
+    "1e-320",
+    "²",
+    "٣",
+]
 
 
 def split_like_reader(text: str) -> list[str]:
@@ -530,8 +607,9 @@ def mutated(draw) -> str:
     text = draw(st.sampled_from([graph_text(3, 4, 2, 7), graph_text(2, 4, 2, 8)]))
     for _ in range(draw(st.integers(1, 3))):
         lines = text.split("\n")
-        kind = draw(st.sampled_from(["token", "chars", "cut", "delete line", "duplicate line", "swap", "crlf",
-                                     "insert line"]))
+        kind = draw(
+            st.sampled_from(["token", "chars", "cut", "delete line", "duplicate line", "swap", "crlf", "insert line"])
+        )
         k = draw(st.integers(0, len(lines) - 1))
         if kind == "token":
             parts = lines[k].split(" ")
@@ -552,9 +630,24 @@ def mutated(draw) -> str:
         elif kind == "crlf":
             lines[k] += "\r"
         else:
-            lines.insert(k, draw(st.sampled_from(["UNKNOWN_TAG 1 2 3", "FIX 0", "FIX 1 2", "# c", "", "   ",
-                                                  "EDGE_SE2 0 1 0 0 0 1 0 0 1 0 1", "VERTEX_SE2 9 0 0 0",
-                                                  "VERTEX3 9 0 0 0 0 0 0"])))
+            lines.insert(
+                k,
+                draw(
+                    st.sampled_from(
+                        [
+                            "UNKNOWN_TAG 1 2 3",
+                            "FIX 0",
+                            "FIX 1 2",
+                            "# c",
+                            "",
+                            "   ",
+                            "EDGE_SE2 0 1 0 0 0 1 0 0 1 0 1",
+                            "VERTEX_SE2 9 0 0 0",
+                            "VERTEX3 9 0 0 0 0 0 0",
+                        ]
+                    )
+                ),
+            )
         text = "\n".join(lines)
     return text
 

@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from posegraph.lie import se3, series, so3
+from posegraph.lie.numerical import numerical_jacobian
 
 ANGLES = [0.0, 1e-12, 1e-8, 1e-5, 1e-2, 0.5, 1.5, 3.0, np.pi - 1e-6]
 
@@ -22,17 +23,8 @@ def random_twists(rng: np.random.Generator, angles, rho_max: float = 10.0) -> np
     return np.concatenate([rho, angles[..., None] * axis], axis=-1)
 
 
-def numerical_jacobian(f, x: np.ndarray, h: float = 1e-6) -> np.ndarray:
-    """Central differences of a vector function f: (n,) -> (m,), as (m, n)."""
-    cols = []
-    for k in range(x.size):
-        d = np.zeros_like(x)
-        d[k] = h
-        cols.append((f(x + d) - f(x - d)) / (2 * h))
-    return np.stack(cols, axis=-1)
-
-
 # ---------------------------------------------------------------- shapes ---
+
 
 @pytest.mark.parametrize("batch", [(), (5,), (2, 3)])
 def test_shapes_and_batching_match_one_at_a_time(batch) -> None:
@@ -136,6 +128,7 @@ def test_inverse_adjoint_and_jacobian_inverse() -> None:
 
 # ----------------------------------------------------------- series forms ---
 
+
 @pytest.mark.parametrize("angle", ANGLES)
 def test_closed_forms_agree_with_series(angle: float) -> None:
     rng = np.random.default_rng(int(angle * 1000))
@@ -166,7 +159,13 @@ def test_bernoulli_and_faulhaber_numbers() -> None:
     from fractions import Fraction
 
     assert [series.bernoulli(n) for n in range(7)] == [
-        Fraction(1), Fraction(-1, 2), Fraction(1, 6), Fraction(0), Fraction(-1, 30), Fraction(0), Fraction(1, 42)
+        Fraction(1),
+        Fraction(-1, 2),
+        Fraction(1, 6),
+        Fraction(0),
+        Fraction(-1, 30),
+        Fraction(0),
+        Fraction(1, 42),
     ]
     # at whole alpha, F_n(alpha) = sum_{k < alpha} k^n
     for n in range(6):
@@ -176,34 +175,37 @@ def test_bernoulli_and_faulhaber_numbers() -> None:
 
 # ------------------------------------------- Jacobians against differences ---
 
+Z3, Z6 = np.zeros(3), np.zeros(6)
+
+
 @pytest.mark.parametrize("angle", ANGLES)
 def test_left_jacobians_are_derivatives_of_exp(angle: float) -> None:
     """exp((xi + d)^) exp(xi^)^-1 = exp((J d)^) to first order, and J_r for the right side."""
     rng = np.random.default_rng(11)
-    for xi in random_twists(rng, np.full(3, angle), rho_max=3.0):
-        t_inv = se3.inverse(se3.exp(xi))
-        left = numerical_jacobian(lambda d: se3.log(se3.exp(xi + d) @ t_inv), np.zeros(6))
-        np.testing.assert_allclose(se3.left_jacobian(xi), left, atol=1e-8)
-        right = numerical_jacobian(lambda d: se3.log(t_inv @ se3.exp(xi + d)), np.zeros(6))
-        np.testing.assert_allclose(se3.right_jacobian(xi), right, atol=1e-8)
-        c_inv = so3.exp(-xi[3:])
-        left3 = numerical_jacobian(lambda d: so3.log(so3.exp(xi[3:] + d) @ c_inv), np.zeros(3))
-        np.testing.assert_allclose(so3.left_jacobian(xi[3:]), left3, atol=1e-8)
+    xi = random_twists(rng, np.full(3, angle), rho_max=3.0)  # three at once: the differences are batched
+    t_inv = se3.inverse(se3.exp(xi))
+    left = numerical_jacobian(lambda d: se3.log(se3.exp(xi + d) @ t_inv), Z6)
+    np.testing.assert_allclose(se3.left_jacobian(xi), left, atol=1e-8, rtol=0)
+    right = numerical_jacobian(lambda d: se3.log(t_inv @ se3.exp(xi + d)), Z6)
+    np.testing.assert_allclose(se3.right_jacobian(xi), right, atol=1e-8, rtol=0)
+    c_inv = so3.exp(-xi[:, 3:])
+    left3 = numerical_jacobian(lambda d: so3.log(so3.exp(xi[:, 3:] + d) @ c_inv), Z3)
+    np.testing.assert_allclose(so3.left_jacobian(xi[:, 3:]), left3, atol=1e-8, rtol=0)
 
 
 @pytest.mark.parametrize("angle", ANGLES)
 def test_inverse_jacobians_are_derivatives_of_log(angle: float) -> None:
     """log(exp(d^) T) = log(T) + J^-1 d to first order (J_r^-1 on the right)."""
     rng = np.random.default_rng(12)
-    for xi in random_twists(rng, np.full(3, min(angle, np.pi - 1e-3)), rho_max=3.0):
-        t = se3.exp(xi)
-        left = numerical_jacobian(lambda d: se3.log(se3.exp(d) @ t), np.zeros(6))
-        np.testing.assert_allclose(se3.left_jacobian_inv(xi), left, atol=1e-7)
-        right = numerical_jacobian(lambda d: se3.log(t @ se3.exp(d)), np.zeros(6))
-        np.testing.assert_allclose(se3.right_jacobian_inv(xi), right, atol=1e-7)
-        c = so3.exp(xi[3:])
-        left3 = numerical_jacobian(lambda d: so3.log(so3.exp(d) @ c), np.zeros(3))
-        np.testing.assert_allclose(so3.left_jacobian_inv(xi[3:]), left3, atol=1e-7)
+    xi = random_twists(rng, np.full(3, min(angle, np.pi - 1e-3)), rho_max=3.0)
+    t = se3.exp(xi)
+    left = numerical_jacobian(lambda d: se3.log(se3.exp(d) @ t), Z6)
+    np.testing.assert_allclose(se3.left_jacobian_inv(xi), left, atol=1e-7, rtol=0)
+    right = numerical_jacobian(lambda d: se3.log(t @ se3.exp(d)), Z6)
+    np.testing.assert_allclose(se3.right_jacobian_inv(xi), right, atol=1e-7, rtol=0)
+    c = so3.exp(xi[:, 3:])
+    left3 = numerical_jacobian(lambda d: so3.log(so3.exp(d) @ c), Z3)
+    np.testing.assert_allclose(so3.left_jacobian_inv(xi[:, 3:]), left3, atol=1e-7, rtol=0)
 
 
 @pytest.mark.parametrize("alpha", [-0.2, 0.0, 0.3, 0.5, 1.0, 1.2])
@@ -211,17 +213,34 @@ def test_inverse_jacobians_are_derivatives_of_log(angle: float) -> None:
 def test_interp_jacobian_is_derivative_of_power(alpha: float, angle: float) -> None:
     """(exp(d^) T)^alpha (T^alpha)^-1 = exp((A(alpha, xi) d)^) to first order."""
     rng = np.random.default_rng(13)
-    for xi in random_twists(rng, np.full(2, angle), rho_max=3.0):
-        t = se3.exp(xi)
-        t_alpha_inv = se3.exp(-alpha * xi)
-        power = lambda d: se3.log(se3.exp(alpha * se3.log(se3.exp(d) @ t)) @ t_alpha_inv)  # noqa: E731
-        np.testing.assert_allclose(se3.interp_jacobian(alpha, xi), numerical_jacobian(power, np.zeros(6)), atol=1e-7)
-        c = so3.exp(xi[3:])
-        c_alpha_inv = so3.exp(-alpha * xi[3:])
-        power3 = lambda d: so3.log(so3.exp(alpha * so3.log(so3.exp(d) @ c)) @ c_alpha_inv)  # noqa: E731
-        np.testing.assert_allclose(
-            so3.interp_jacobian(alpha, xi[3:]), numerical_jacobian(power3, np.zeros(3)), atol=1e-7
-        )
+    xi = random_twists(rng, np.full(2, angle), rho_max=3.0)
+    t, t_alpha_inv = se3.exp(xi), se3.exp(-alpha * xi)
+    power = numerical_jacobian(lambda d: se3.log(se3.exp(alpha * se3.log(se3.exp(d) @ t)) @ t_alpha_inv), Z6)
+    np.testing.assert_allclose(se3.interp_jacobian(alpha, xi), power, atol=1e-7, rtol=0)
+    c, c_alpha_inv = so3.exp(xi[:, 3:]), so3.exp(-alpha * xi[:, 3:])
+    power3 = numerical_jacobian(lambda d: so3.log(so3.exp(alpha * so3.log(so3.exp(d) @ c)) @ c_alpha_inv), Z3)
+    np.testing.assert_allclose(so3.interp_jacobian(alpha, xi[:, 3:]), power3, atol=1e-7, rtol=0)
+
+
+def test_the_judge_resolves_errors_down_to_its_tolerance() -> None:
+    """The comparisons above can fail: J's series cut after n terms passes the 1e-8 comparison exactly
+    when its true error is well below 1e-8, and the right Jacobian does not pass as the left one."""
+    rng = np.random.default_rng(15)
+    xi = random_twists(rng, [0.8], rho_max=3.0)[0]
+    t_inv = se3.inverse(se3.exp(xi))
+    numeric = numerical_jacobian(lambda d: se3.log(se3.exp(xi + d) @ t_inv), Z6)
+    exact = se3.left_jacobian(xi)
+    assert np.abs(numeric - exact).max() < 1e-10
+    verdicts = set()
+    for n in range(1, 60):
+        cut = series.jacobian_series(se3.curlyhat(xi), n)
+        error = np.abs(cut - exact).max()
+        passes = bool(np.all(np.abs(cut - numeric) <= 1e-8))
+        if error > 2e-8 or error < 0.5e-8:
+            assert passes == (error < 0.5e-8), (n, error)
+            verdicts.add(passes)
+    assert verdicts == {True, False}
+    assert not np.all(np.abs(se3.right_jacobian(xi) - numeric) <= 1e-8)
 
 
 def test_interpolate_endpoints_and_midpoint() -> None:

@@ -7,7 +7,7 @@ import pytest
 
 pytest.importorskip("mpmath")
 
-from posegraph.lie import accuracy, se3, so3  # noqa: E402
+from posegraph.lie import accuracy, se3, so3
 
 TOLERANCE = 1e-12
 SAMPLES_PER_ANGLE = 3
@@ -57,10 +57,18 @@ def test_log_at_exactly_pi_is_a_valid_rotation_vector() -> None:
 def test_no_nan_at_zero() -> None:
     z3, z6 = np.zeros(3), np.zeros(6)
     for value in [
-        so3.exp(z3), so3.log(np.eye(3)), so3.left_jacobian(z3), so3.left_jacobian_inv(z3),
-        so3.interp_jacobian(0.5, z3), se3.exp(z6), se3.log(np.eye(4)), se3.left_jacobian(z6),
-        se3.left_jacobian_inv(z6), se3.q_matrix(z6), se3.interp_jacobian(0.5, z6),
-    ]:  # fmt: skip
+        so3.exp(z3),
+        so3.log(np.eye(3)),
+        so3.left_jacobian(z3),
+        so3.left_jacobian_inv(z3),
+        so3.interp_jacobian(0.5, z3),
+        se3.exp(z6),
+        se3.log(np.eye(4)),
+        se3.left_jacobian(z6),
+        se3.left_jacobian_inv(z6),
+        se3.q_matrix(z6),
+        se3.interp_jacobian(0.5, z6),
+    ]:
         assert np.all(np.isfinite(value))
     np.testing.assert_array_equal(se3.left_jacobian(z6), np.eye(6))
     np.testing.assert_array_equal(se3.log(np.eye(4)), z6)

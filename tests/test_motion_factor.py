@@ -7,48 +7,34 @@ from __future__ import annotations
 import gtsam
 import numpy as np
 import pytest
+from helpers import JAC_TOL, check_adapter, gtsam_poses, gtsam_values, numerical_factor_jacobians, twists, unit
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from factors import PriorFactors
 from factors.motion import ConstantVelocityFactors, motion_sqrt_information
 from posegraph.bridge import custom_factors
 from posegraph.lie import se3
 from posegraph.optimizer.lm import LevenbergMarquardt
 from posegraph.optimizer.params import LMParams
 
-import test_factors
-from test_factors import H, JAC_TOL, gtsam_values, numerical_gtsam_jacobian, unit  # noqa: F401
-
-
-def twists(rng, m, angle, rho_scale=1.0):
-    """The factor tests' random twists, with translations of unit scale."""
-    return test_factors.twists(rng, m, angle, rho_scale)
-
 
 def case(rng, m, angle, dt_range=(0.01, 1.0)):
     """Three keyframes per factor: T0 anywhere, T1 = T0 exp(xi_a), T2 = T1 exp(xi_b) (body-frame steps)."""
     t0 = se3.exp(twists(rng, m, rng.uniform(0, np.pi, m), rho_scale=20.0))
-    t1 = t0 @ se3.exp(twists(rng, m, angle))
-    t2 = t1 @ se3.exp(twists(rng, m, angle))
+    t1 = t0 @ se3.exp(twists(rng, m, angle, rho_scale=1.0))
+    t2 = t1 @ se3.exp(twists(rng, m, angle, rho_scale=1.0))
     poses = np.concatenate([t0, t1, t2])
     dt1, dt2 = rng.uniform(*dt_range, m), rng.uniform(*dt_range, m)
-    f = ConstantVelocityFactors(i0=np.arange(m), i1=np.arange(m, 2 * m), i2=np.arange(2 * m, 3 * m), dt1=dt1, dt2=dt2,
-                                sqrt_information=motion_sqrt_information(rng.uniform(0.1, 2.0, 6), dt1, dt2))  # fmt: skip
+    f = ConstantVelocityFactors(
+        i0=np.arange(m),
+        i1=np.arange(m, 2 * m),
+        i2=np.arange(2 * m, 3 * m),
+        dt1=dt1,
+        dt2=dt2,
+        sqrt_information=motion_sqrt_information(rng.uniform(0.1, 2.0, 6), dt1, dt2),
+    )
     return f, poses
-
-
-def numerical_left_jacobians(f, touched):
-    m, k = touched.shape[:2]
-    out = np.zeros((m, k, 6, 6))
-    for s in range(k):
-        for d in range(6):
-            step = np.zeros(6)
-            step[d] = H
-            plus, minus = touched.copy(), touched.copy()
-            plus[:, s] = se3.exp(step) @ touched[:, s]
-            minus[:, s] = se3.exp(-step) @ touched[:, s]
-            out[:, s, :, d] = (f._local(plus, False)[0] - f._local(minus, False)[0]) / (2 * H)
-    return out
 
 
 @pytest.mark.parametrize("angle", [0.0, 1e-9, 1e-4, 0.3, 1.5, 3.0])
@@ -56,7 +42,7 @@ def test_jacobians_match_central_differences(angle):
     rng = np.random.default_rng(1)
     f, poses = case(rng, 8, angle, dt_range=(0.5, 2.0))
     e, h = f.jacobians(poses)
-    num = numerical_left_jacobians(f, poses[f.keys])
+    num = numerical_factor_jacobians(f, poses[f.keys])
     np.testing.assert_allclose(h, num, atol=JAC_TOL * np.abs(h).max(), rtol=0)
     assert h.shape == (8, 3, 6, 6) and e.shape == (8, 6)
     # e is left-invariant: one left perturbation of all three keyframes changes nothing, so the blocks sum to zero
@@ -64,8 +50,13 @@ def test_jacobians_match_central_differences(angle):
 
 
 @settings(max_examples=25, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1), t1=st.floats(0.01, 5.0), t2=st.floats(0.01, 5.0),
-       speed=st.floats(0.0, 30.0), turn=st.floats(0.0, 3.0))  # fmt: skip
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    t1=st.floats(0.01, 5.0),
+    t2=st.floats(0.01, 5.0),
+    speed=st.floats(0.0, 30.0),
+    turn=st.floats(0.0, 3.0),
+)
 def test_zero_exactly_on_a_constant_body_twist(seed, t1, t2, speed, turn):
     """Straight lines, circles and helices at any spacing: no velocity change, e = 0."""
     rng = np.random.default_rng(seed)
@@ -98,7 +89,7 @@ def test_weight_is_the_wnoa_velocity_change_covariance():
     steps, dt1, dt2 = 400, 0.3, 0.9
     h = (dt1 + dt2) / steps
     v = np.cumsum(rng.normal(scale=np.sqrt(h), size=(20000, steps)), axis=1)
-    k1 = int(round(dt1 / h))
+    k1 = round(dt1 / h)
     change = v[:, k1:].mean(axis=1) - v[:, :k1].mean(axis=1)
     assert np.var(change) == pytest.approx((dt1 + dt2) / 3, rel=0.05)
 
@@ -119,22 +110,13 @@ def test_validation_and_take():
 
 # ------------------------------------------------------------------ adapter ---
 
+
 @pytest.mark.parametrize("angle", [0.0, 1e-6, 1.0, 2.5])
 def test_gtsam_adapter_cost_and_jacobians(angle):
     rng = np.random.default_rng(4)
     f, poses = case(rng, 3, angle, dt_range=(0.2, 1.5))
     poses[:, :3, 3] *= 0.05  # keep GTSAM's retract-based differences well conditioned
-    values = gtsam_values(poses)
-    costs = f.costs(poses)
-    for k, custom in enumerate(custom_factors(f)):
-        assert custom.error(values) == pytest.approx(costs[k], rel=1e-12)
-        jf = custom.linearize(values)
-        a = np.array(jf.getA())
-        order = list(jf.keys())
-        for key in (int(x) for x in f.keys[k]):
-            block = a[:, 6 * order.index(key): 6 * order.index(key) + 6]
-            num = numerical_gtsam_jacobian(custom, values, key)
-            np.testing.assert_allclose(block, num, atol=JAC_TOL * 10 * max(1.0, np.abs(num).max()), rtol=0)
+    check_adapter(f, poses, atol=JAC_TOL * 10, scaled=True)
 
 
 def test_adapter_factor_inside_a_gtsam_graph_matches_posegraphs_solver():
@@ -144,12 +126,15 @@ def test_adapter_factor_inside_a_gtsam_graph_matches_posegraphs_solver():
     n = 8
     truth = se3.exp(np.outer(np.arange(n), [1.0, 0.2, 0.0, 0.0, 0.0, 0.1]))
     noisy = truth @ se3.exp(rng.normal(scale=0.05, size=(n, 6)))
-    from factors import PriorFactors
-
     idx = np.arange(1, n - 1)
-    motion = ConstantVelocityFactors(i0=idx - 1, i1=idx, i2=idx + 1, dt1=np.ones(n - 2), dt2=np.ones(n - 2),
-                                     sqrt_information=motion_sqrt_information(np.full(6, 0.01), np.ones(n - 2),
-                                                                              np.ones(n - 2)))  # fmt: skip
+    motion = ConstantVelocityFactors(
+        i0=idx - 1,
+        i1=idx,
+        i2=idx + 1,
+        dt1=np.ones(n - 2),
+        dt2=np.ones(n - 2),
+        sqrt_information=motion_sqrt_information(np.full(6, 0.01), np.ones(n - 2), np.ones(n - 2)),
+    )
     priors = PriorFactors(i=np.arange(n), measured=noisy, sqrt_information=np.broadcast_to(np.eye(6) * 20, (n, 6, 6)))
     tight = LMParams(relative_tol=1e-12, absolute_tol=1e-14)
     doc = LevenbergMarquardt([priors, motion], noisy, fixed=(), params=tight).run()
@@ -157,7 +142,7 @@ def test_adapter_factor_inside_a_gtsam_graph_matches_posegraphs_solver():
     for fac in custom_factors(priors) + custom_factors(motion):
         graph.add(fac)
     result = gtsam.LevenbergMarquardtOptimizer(graph, gtsam_values(noisy), tight.to_gtsam()).optimize()
-    gt_poses = np.stack([result.atPose3(k).matrix() for k in range(n)])
+    gt_poses = gtsam_poses(result, n)
     np.testing.assert_allclose(doc.poses, gt_poses, atol=1e-7)
     assert doc.final_cost == pytest.approx(graph.error(result), rel=1e-9)
     assert doc.final_cost < doc.initial_cost
@@ -169,11 +154,12 @@ def test_solver_pieces_reweighting_and_other_right_hand_sides():
     retract moves the poses, set_factors reweights on the same poses."""
     rng = np.random.default_rng(6)
     f, poses = case(rng, 4, 0.4)
-    from factors import PriorFactors
-
     n = poses.shape[0]
-    priors = PriorFactors(i=np.arange(n), measured=poses @ se3.exp(rng.normal(scale=0.1, size=(n, 6))),
-                          sqrt_information=np.broadcast_to(np.eye(6), (n, 6, 6)))  # fmt: skip
+    priors = PriorFactors(
+        i=np.arange(n),
+        measured=poses @ se3.exp(rng.normal(scale=0.1, size=(n, 6))),
+        sqrt_information=np.broadcast_to(np.eye(6), (n, 6, 6)),
+    )
     lm = LevenbergMarquardt([priors, f], poses, fixed=())
     lins = lm.linearize(poses)
     gn = lm.step()
@@ -181,7 +167,7 @@ def test_solver_pieces_reweighting_and_other_right_hand_sides():
     def linear_cost(delta):
         return sum(float(np.sum((lin.residual + lm.jacobian_times(lin, delta)) ** 2)) for lin in lins)
 
-    for k in range(3):  # the step minimises the linearised cost: any other step is worse
+    for _ in range(3):  # the step minimises the linearised cost: any other step is worse
         other = gn + 1e-3 * rng.normal(size=gn.shape)
         assert linear_cost(other) > linear_cost(gn)
     zero = lm.step([np.zeros_like(lin.residual) for lin in lins])
@@ -191,8 +177,9 @@ def test_solver_pieces_reweighting_and_other_right_hand_sides():
     assert np.linalg.norm(damped) < np.linalg.norm(gn)
     moved = lm.retract(poses, gn)
     assert lm.cost(moved) < lm.cost(poses)
-    heavier = ConstantVelocityFactors(i0=f.i0, i1=f.i1, i2=f.i2, dt1=f.dt1, dt2=f.dt2,
-                                      sqrt_information=10 * f.sqrt_information)  # fmt: skip
+    heavier = ConstantVelocityFactors(
+        i0=f.i0, i1=f.i1, i2=f.i2, dt1=f.dt1, dt2=f.dt2, sqrt_information=10 * f.sqrt_information
+    )
     before = lm.cost(poses)
     lm.set_factors(1, heavier)
     assert lm.cost(poses) == pytest.approx(priors.cost(poses) + 100 * f.cost(poses), rel=1e-10)

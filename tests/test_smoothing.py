@@ -8,13 +8,13 @@ import warnings
 
 import numpy as np
 import pytest
+from helpers import quiet
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from posegraph.errors import InputWarning
 from posegraph.io.trajectory import Trajectory
 from posegraph.lie import se3, so3
-from posegraph.trajectory.motions import add_noise, car, handheld
 from posegraph.smoothing import (
     SmoothOptions,
     interpolate_keyframes,
@@ -24,6 +24,7 @@ from posegraph.smoothing import (
     split_pieces,
 )
 from posegraph.smoothing import noise as nz
+from posegraph.trajectory.motions import add_noise, car, handheld
 
 
 def ape(est, gt):
@@ -32,10 +33,11 @@ def ape(est, gt):
     return float(np.sqrt(np.mean(dt**2))), float(np.degrees(np.sqrt(np.mean(dr**2))))
 
 
-def quiet_smooth(traj, options=SmoothOptions(), **kw):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", InputWarning)
-        return smooth(traj, options, **kw)
+DEFAULTS = SmoothOptions()
+
+
+def quiet_smooth(traj, options=DEFAULTS, **kw):
+    return quiet(smooth, traj, options, **kw)
 
 
 @pytest.fixture(scope="module")
@@ -45,6 +47,7 @@ def noisy_handheld():
 
 
 # ------------------------------------------------------- interpolation ---
+
 
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), k=st.integers(3, 12))
@@ -72,7 +75,9 @@ def test_interpolation_reproduces_a_constant_twist_anywhere(seed, speed, turn):
     tau = np.sort(rng.uniform(0, 3, 6))
     kf = start @ se3.exp(tau[:, None] * w)
     t = np.sort(rng.uniform(tau[0], tau[-1], 20))
-    np.testing.assert_allclose(interpolate_keyframes(tau, kf, t), start @ se3.exp(t[:, None] * w), atol=1e-9 * (1 + speed))
+    np.testing.assert_allclose(
+        interpolate_keyframes(tau, kf, t), start @ se3.exp(t[:, None] * w), atol=1e-9 * (1 + speed)
+    )
 
 
 def test_keyframe_times_and_pieces():
@@ -88,6 +93,7 @@ def test_keyframe_times_and_pieces():
 
 
 # ---------------------------------------------------- the noise estimate ---
+
 
 def dense_whittaker(n, lam, order):
     d = np.diff(np.eye(n), n=order, axis=0)
@@ -129,6 +135,7 @@ def test_noise_estimate_is_close_to_the_truth(noisy_handheld):
 
 
 # ------------------------------------------------------------- smoothing ---
+
 
 def test_smoothing_lowers_both_errors_several_fold(noisy_handheld):
     t, truth, z = noisy_handheld
@@ -193,7 +200,9 @@ def test_short_pieces_are_passed_through():
 def test_relative_measurements_smooth_odometry_and_keep_the_start():
     t, truth = handheld(duration=10, rate=50, seed=5)
     rng = np.random.default_rng(6)
-    steps = se3.inverse(truth[:-1]) @ truth[1:] @ se3.exp(rng.normal(size=(t.size - 1, 6)) * ([0.002] * 3 + [0.002] * 3))
+    steps = (
+        se3.inverse(truth[:-1]) @ truth[1:] @ se3.exp(rng.normal(size=(t.size - 1, 6)) * ([0.002] * 3 + [0.002] * 3))
+    )
     odo = [truth[0]]
     for s in steps:  # dead reckoning: drifts
         odo.append(odo[-1] @ s)
@@ -210,7 +219,7 @@ def test_relative_measurements_smooth_odometry_and_keep_the_start():
 
 
 def test_resampling_and_settings(noisy_handheld):
-    t, truth, z = noisy_handheld
+    t, _, z = noisy_handheld
     traj = Trajectory(t + 100.0, z, "tum")
     r = quiet_smooth(traj, SmoothOptions(resample_dt=0.05, keyframe_dt=0.04))
     out = r.trajectory

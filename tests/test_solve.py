@@ -4,16 +4,18 @@ robust losses against an outlier loop closure, and the result's bookkeeping."""
 from __future__ import annotations
 
 from dataclasses import replace
+from itertools import pairwise
 
 import numpy as np
 import pytest
+from helpers import gtsam_poses, gtsam_values
 
 from factors import Cauchy, Huber
 from posegraph.bridge import custom_factors
 from posegraph.graph import PoseGraph
+from posegraph.graph.synthetic import make_graph
 from posegraph.lie import se3
 from posegraph.optimizer import BACKENDS, INITS, LMParams, graph_cost, solve
-from posegraph.graph.synthetic import make_graph
 
 TIGHT = LMParams(relative_tol=1e-12, absolute_tol=1e-14)
 
@@ -21,6 +23,17 @@ TIGHT = LMParams(relative_tol=1e-12, absolute_tol=1e-14)
 @pytest.fixture(scope="module")
 def sphere():
     return make_graph("sphere", n_poses=64, seed=4)
+
+
+def with_edges(graph: PoseGraph, keep) -> PoseGraph:
+    """The graph with only the edges ``keep`` (indices or a slice)."""
+    return replace(
+        graph,
+        edge_i=graph.edge_i[keep],
+        edge_j=graph.edge_j[keep],
+        measured=graph.measured[keep],
+        information=graph.information[keep],
+    )
 
 
 def mean_position_error(poses, truth):
@@ -59,7 +72,9 @@ def test_chordal_start_is_much_better_than_dead_reckoning(sphere):
     guess = chordal(g, g.gauge_vertices())
     assert graph_cost(g, guess) < 0.05 * graph_cost(g)
     rotations = guess[:, :3, :3]
-    np.testing.assert_allclose(np.swapaxes(rotations, 1, 2) @ rotations, np.broadcast_to(np.eye(3), rotations.shape), atol=1e-12)
+    np.testing.assert_allclose(
+        np.swapaxes(rotations, 1, 2) @ rotations, np.broadcast_to(np.eye(3), rotations.shape), atol=1e-12
+    )
     np.testing.assert_allclose(np.linalg.det(rotations), 1.0, atol=1e-12)
     np.testing.assert_array_equal(guess[0], g.poses[0])
     r = solve(g, init="auto")
@@ -70,7 +85,7 @@ def test_spanning_tree_matches_dead_reckoning_on_a_chain():
     from posegraph.optimizer.initialise import spanning_tree
 
     g = make_graph("random_walk", n_poses=30, seed=2).graph
-    chain = replace(g, edge_i=g.edge_i[:29], edge_j=g.edge_j[:29], measured=g.measured[:29], information=g.information[:29])
+    chain = with_edges(g, slice(29))
     np.testing.assert_allclose(spanning_tree(chain, chain.gauge_vertices()), g.poses, atol=1e-9)
 
 
@@ -101,24 +116,30 @@ def test_disconnected_graph_gets_one_gauge_per_component():
     np.testing.assert_array_equal(g.gauge_vertices(), [0, ga.num_vertices])
     for backend in ("posegraph", "gtsam"):
         r = solve(g, backend=backend, init="chordal", params=TIGHT)
-        separate = solve(ga, init="chordal", params=TIGHT).final_cost + solve(gb, init="chordal", params=TIGHT).final_cost
+        separate = (
+            solve(ga, init="chordal", params=TIGHT).final_cost + solve(gb, init="chordal", params=TIGHT).final_cost
+        )
         assert r.final_cost == pytest.approx(separate, rel=1e-8)
         np.testing.assert_allclose(r.poses[ga.num_vertices], g.poses[ga.num_vertices], atol=1e-6)
 
 
 @pytest.mark.parametrize(
     "backend, loss, optimizer",
-    [("posegraph", Huber(1.0), "lm"), ("posegraph", Cauchy(1.0), "lm"), ("gtsam", Huber(1.0), "lm"),
-     ("gtsam", Cauchy(1.0), "lm"), ("gtsam", None, "gnc")],
-)  # fmt: skip
+    [
+        ("posegraph", Huber(1.0), "lm"),
+        ("posegraph", Cauchy(1.0), "lm"),
+        ("gtsam", Huber(1.0), "lm"),
+        ("gtsam", Cauchy(1.0), "lm"),
+        ("gtsam", None, "gnc"),
+    ],
+)
 def test_robust_losses_down_weight_an_outlier_loop_closure(backend, loss, optimizer):
     """With two gross loop closures, the robust result's error against the truth is much closer
     to that of the graph without them than the plain least-squares result is."""
     synth = make_graph("grid", n_poses=64, seed=6, n_outliers=2)
     g = synth.graph
     keep = np.setdiff1d(np.arange(g.num_edges), synth.outliers)
-    clean = replace(g, edge_i=g.edge_i[keep], edge_j=g.edge_j[keep], measured=g.measured[keep],
-                    information=g.information[keep])  # fmt: skip
+    clean = with_edges(g, keep)
     err_clean = mean_position_error(solve(clean, backend="gtsam", init="file").poses, synth.truth)
     err_plain = mean_position_error(solve(g, backend="gtsam", init="file").poses, synth.truth)
     robust = solve(g, backend=backend, init="file", loss=loss, optimizer=optimizer)
@@ -141,7 +162,7 @@ def test_history_is_monotone_and_reported(sphere, backend):
     r = solve(sphere.graph, backend=backend, init="file", progress=seen.append)
     costs = [h.cost for h in r.history]
     assert costs[0] == pytest.approx(r.initial_cost) and costs[-1] == pytest.approx(r.final_cost)
-    assert all(b <= a * (1 + 1e-12) for a, b in zip(costs, costs[1:]))
+    assert all(b <= a * (1 + 1e-12) for a, b in pairwise(costs))
     assert [h.iteration for h in r.history] == list(range(r.iterations + 1))
     assert seen == list(r.history)
     report = r.to_dict()
@@ -183,8 +204,15 @@ def test_2d_graphs_go_through_gtsam():
     i = np.concatenate([np.arange(n - 1), [0, 5, 10]])
     j = np.concatenate([np.arange(1, n), [20, 30, 39]])
     z = np.linalg.inv(truth[i]) @ truth[j]
-    g = PoseGraph(dim=2, ids=np.arange(n), poses=truth.copy(), edge_i=i, edge_j=j, measured=z,
-                  information=np.broadcast_to(np.diag([100.0, 100.0, 1000.0]), (len(i), 3, 3)).copy())  # fmt: skip
+    g = PoseGraph(
+        dim=2,
+        ids=np.arange(n),
+        poses=truth.copy(),
+        edge_i=i,
+        edge_j=j,
+        measured=z,
+        information=np.broadcast_to(np.diag([100.0, 100.0, 1000.0]), (len(i), 3, 3)).copy(),
+    )
     d = rng.normal(0, 0.05, n)
     d[0] = 0.0
     bump = np.zeros((n, 3, 3))
@@ -230,7 +258,7 @@ def test_spanning_tree_keeps_every_fixed_vertex_exactly():
 
 def test_auto_on_a_tree_is_the_spanning_tree_and_the_optimum():
     g = make_graph("random_walk", n_poses=30, seed=6).graph
-    tree = replace(g, edge_i=g.edge_i[:29], edge_j=g.edge_j[:29], measured=g.measured[:29], information=g.information[:29])
+    tree = with_edges(g, slice(29))
     tree = tree.with_poses(np.broadcast_to(np.eye(4), tree.poses.shape).copy())
     r = solve(tree)
     assert r.init == "spanning-tree"
@@ -251,7 +279,7 @@ def test_a_graph_without_edges_is_an_input_error():
     from posegraph.errors import InputError
 
     g = make_graph("grid", n_poses=8, seed=1).graph
-    empty = replace(g, edge_i=g.edge_i[:0], edge_j=g.edge_j[:0], measured=g.measured[:0], information=g.information[:0])
+    empty = with_edges(g, slice(0))
     with pytest.raises(InputError, match="no edges"):
         solve(empty)
 
@@ -280,9 +308,15 @@ def test_zero_cost_and_all_fixed_graphs_stop_at_once(backend):
     poses[:, 0, 3] = np.arange(n)
     i = np.concatenate([np.arange(n - 1), np.arange(n - 2)])
     j = np.concatenate([np.arange(1, n), np.arange(2, n)])
-    perfect = PoseGraph(dim=3, ids=np.arange(n), poses=poses, edge_i=i, edge_j=j,
-                        measured=se3.inverse(poses[i]) @ poses[j],
-                        information=np.broadcast_to(np.eye(6) * 100, (len(i), 6, 6)).copy())  # fmt: skip
+    perfect = PoseGraph(
+        dim=3,
+        ids=np.arange(n),
+        poses=poses,
+        edge_i=i,
+        edge_j=j,
+        measured=se3.inverse(poses[i]) @ poses[j],
+        information=np.broadcast_to(np.eye(6) * 100, (len(i), 6, 6)).copy(),
+    )
     assert graph_cost(perfect) == 0.0
     r = solve(perfect, backend=backend, init="file")
     assert r.iterations == 0 and r.termination == "converged: cost below tolerance"
@@ -321,11 +355,16 @@ def test_document_lm_handles_factors_on_four_poses():
     tb = se3.interpolate(truth[b1], truth[b1 + 1], alpha_b)
     z = se3.inverse(ta) @ tb @ se3.exp(rng.normal(scale=0.01, size=(8, 6)))
     info = np.broadcast_to(np.eye(6) * 10, (8, 6, 6)).copy()
-    f = InterpolatedBetweenFactors(a1=a1, a2=a1 + 1, alpha_a=alpha_a, b1=b1, b2=b1 + 1, alpha_b=alpha_b,
-                                   measured=z, sqrt_information=info)  # fmt: skip
+    f = InterpolatedBetweenFactors(
+        a1=a1, a2=a1 + 1, alpha_a=alpha_a, b1=b1, b2=b1 + 1, alpha_b=alpha_b, measured=z, sqrt_information=info
+    )
     odo_z = se3.inverse(truth[:-1]) @ truth[1:] @ se3.exp(rng.normal(scale=0.01, size=(n - 1, 6)))
-    odo = BetweenFactors(i=np.arange(n - 1), j=np.arange(1, n), measured=odo_z,
-                         sqrt_information=np.broadcast_to(np.eye(6) * 10, (n - 1, 6, 6)).copy())  # fmt: skip
+    odo = BetweenFactors(
+        i=np.arange(n - 1),
+        j=np.arange(1, n),
+        measured=odo_z,
+        sqrt_information=np.broadcast_to(np.eye(6) * 10, (n - 1, 6, 6)).copy(),
+    )
     start = truth @ se3.exp(rng.normal(scale=0.05, size=(n, 6)))
     start[0] = truth[0]
     r = LevenbergMarquardt([f, odo], start, fixed=[0], params=TIGHT).run()
@@ -334,13 +373,10 @@ def test_document_lm_handles_factors_on_four_poses():
     for c in custom_factors(f) + custom_factors(odo):
         graph.add(c)
     graph.add(gtsam.PriorFactorPose3(0, gtsam.Pose3(start[0]), gtsam.noiseModel.Isotropic.Sigma(6, 1e-6)))
-    values = gtsam.Values()
-    for k, t in enumerate(start):
-        values.insert(k, gtsam.Pose3(t))
     params = gtsam.LevenbergMarquardtParams()
     params.setRelativeErrorTol(1e-14)
     params.setAbsoluteErrorTol(1e-16)
-    ref = gtsam.LevenbergMarquardtOptimizer(graph, values, params).optimize()
-    ref_poses = np.stack([ref.atPose3(k).matrix() for k in range(n)])
+    ref = gtsam.LevenbergMarquardtOptimizer(graph, gtsam_values(start), params).optimize()
+    ref_poses = gtsam_poses(ref, n)
     assert r.final_cost == pytest.approx(f.cost(ref_poses) + odo.cost(ref_poses), rel=1e-9)
     np.testing.assert_allclose(r.poses, ref_poses, atol=1e-6)

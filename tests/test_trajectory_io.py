@@ -8,6 +8,7 @@ import warnings
 
 import numpy as np
 import pytest
+from helpers import quiet
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -26,15 +27,18 @@ from posegraph.lie import se3
 
 
 def random_poses(rng, n, scale=50.0):
-    xi = np.concatenate([rng.normal(scale=scale, size=(n, 3)), rng.uniform(-np.pi, np.pi, (n, 1))
-                         * rng.normal(size=(n, 3)) / np.sqrt(3)], axis=1)  # fmt: skip
+    xi = np.concatenate(
+        [
+            rng.normal(scale=scale, size=(n, 3)),
+            rng.uniform(-np.pi, np.pi, (n, 1)) * rng.normal(size=(n, 3)) / np.sqrt(3),
+        ],
+        axis=1,
+    )
     return se3.exp(xi)
 
 
 def parse(text, fmt, times=None, **kw):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", InputWarning)
-        return parse_trajectory(text, fmt, times=times, **kw)
+    return quiet(parse_trajectory, text, fmt, times=times, **kw)
 
 
 def side(t):
@@ -53,6 +57,7 @@ def round_trip(traj: Trajectory, fmt: str) -> tuple[Trajectory, Trajectory, str,
 
 # ---------------------------------------------------------------- round trips ---
 
+
 @pytest.mark.parametrize("fmt", FORMATS)
 @settings(max_examples=15, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 40), t0=st.sampled_from([0.0, 1305031102.175304, 17.25]))
@@ -70,12 +75,14 @@ def test_write_read_write_is_bit_exact(fmt, seed, n, t0):
 
 
 def test_tum_read_write_keeps_numbers_and_comments_in_place():
-    text = ("# ground truth trajectory\n"
-            "# timestamp tx ty tz qx qy qz qw\n"
-            "1305031102.175304 1.2334 -0.0113 1.6941 0.7907 0.4393 -0.1770 -0.3879\n"
-            "1305031102.211214 1.2323 -0.0120 1.6930 0.7908 0.4392 -0.1772 -0.3878\n"
-            "# a comment between poses\n"
-            "1305031102.275326 1.2291 -0.0140 1.6896 0.7911 0.4390 -0.1775 -0.3874\n")  # fmt: skip
+    text = (
+        "# ground truth trajectory\n"
+        "# timestamp tx ty tz qx qy qz qw\n"
+        "1305031102.175304 1.2334 -0.0113 1.6941 0.7907 0.4393 -0.1770 -0.3879\n"
+        "1305031102.211214 1.2323 -0.0120 1.6930 0.7908 0.4392 -0.1772 -0.3878\n"
+        "# a comment between poses\n"
+        "1305031102.275326 1.2291 -0.0140 1.6896 0.7911 0.4390 -0.1775 -0.3874\n"
+    )
     traj = parse(text, "tum")
     assert len(traj) == 3 and traj.lines.tolist() == [3, 4, 6]
     out = format_trajectory(traj)
@@ -87,8 +94,10 @@ def test_tum_read_write_keeps_numbers_and_comments_in_place():
 
 def test_euroc_keeps_nanoseconds_header_and_extra_columns():
     header = "#timestamp,p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z [],v_x,v_y,v_z"
-    rows = ["1403636579758555392,4.688319,-1.786938,0.783338,0.534108,-0.153029,-0.827383,-0.082152,-0.027876,0.033207,0.800006",
-            "1403636579763555584,4.688177,-1.786770,0.787350,0.534640,-0.152990,-0.826976,-0.082863,-0.029272,0.033992,0.804771"]  # fmt: skip
+    rows = [
+        "1403636579758555392,4.688319,-1.786938,0.783338,0.534108,-0.153029,-0.827383,-0.082152,-0.027876,0.033207,0.800006",
+        "1403636579763555584,4.688177,-1.786770,0.787350,0.534640,-0.152990,-0.826976,-0.082863,-0.029272,0.033992,0.804771",
+    ]
     traj = parse("\n".join([header] + rows) + "\n", "euroc")
     assert traj.stamps_ns.dtype == np.int64
     assert traj.stamps_ns.tolist() == [1403636579758555392, 1403636579763555584]  # exact, beyond float precision
@@ -139,11 +148,13 @@ def test_kitti_rotations_off_orthonormal_are_projected_and_reflections_refused()
 
 
 def test_g2o_trajectory_keeps_edges_and_other_lines():
-    text = ("VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\n"
-            "VERTEX_SE3:QUAT 1 1 0 0 0 0 0 1\n"
-            "VERTEX_SE3:QUAT 2 2 0.1 0 0 0 0.0998334 0.9950042\n"
-            "EDGE_SE3:QUAT 0 1 1 0 0 0 0 0 1 1 0 0 0 0 0 1 0 0 0 0 1 0 0 0 1 0 0 1 0 1\n"
-            "FIX 0\n")  # fmt: skip
+    text = (
+        "VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\n"
+        "VERTEX_SE3:QUAT 1 1 0 0 0 0 0 1\n"
+        "VERTEX_SE3:QUAT 2 2 0.1 0 0 0 0.0998334 0.9950042\n"
+        "EDGE_SE3:QUAT 0 1 1 0 0 0 0 0 1 1 0 0 0 0 0 1 0 0 0 0 1 0 0 0 1 0 0 1 0 1\n"
+        "FIX 0\n"
+    )
     traj = parse(text, "g2o", side([0.0, 0.5, 1.0]))
     assert traj.format == "g2o" and traj.lines.tolist() == [1, 2, 3]
     np.testing.assert_array_equal(traj.timestamps, [0.0, 0.5, 1.0])
@@ -181,15 +192,19 @@ def test_gzip_crlf_tabs_bom(tmp_path):
 
 # ----------------------------------------------------------------- detection ---
 
-@pytest.mark.parametrize("name, text, fmt", [
-    ("a.g2o", "VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\n", "g2o"),
-    ("a.csv", "#t,x\n1,0,0,0,1,0,0,0\n", "euroc"),
-    ("a.txt", "# tum\n0 0 0 0 0 0 0 1\n", "tum"),
-    ("a.txt", "1 0 0 0 0 1 0 0 0 0 1 0\n", "kitti"),
-    ("a.txt", "VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\n", "g2o"),
-    ("data", "1,0,0,0,1,0,0,0\n", "euroc"),
-    ("x.kitti", "0 0 0 0 0 0 0 1\n", "kitti"),
-])  # fmt: skip
+
+@pytest.mark.parametrize(
+    "name, text, fmt",
+    [
+        ("a.g2o", "VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\n", "g2o"),
+        ("a.csv", "#t,x\n1,0,0,0,1,0,0,0\n", "euroc"),
+        ("a.txt", "# tum\n0 0 0 0 0 0 0 1\n", "tum"),
+        ("a.txt", "1 0 0 0 0 1 0 0 0 0 1 0\n", "kitti"),
+        ("a.txt", "VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\n", "g2o"),
+        ("data", "1,0,0,0,1,0,0,0\n", "euroc"),
+        ("x.kitti", "0 0 0 0 0 0 0 1\n", "kitti"),
+    ],
+)
 def test_detect_format(name, text, fmt):
     assert detect_format(name, text) == fmt
 
@@ -203,17 +218,21 @@ def test_undetectable_format_is_a_one_line_error():
 
 # ----------------------------------------------------------------- bad input ---
 
-@pytest.mark.parametrize("fmt, text, where, reason", [
-    ("tum", "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 1\n", ":2:", "TUM needs 8 fields"),
-    ("tum", "0 0 0 0 0 0 0 1\n1 0 0 x 0 0 0 1\n", ":2:", "field 4 ('x') is not a number"),
-    ("tum", "0 0 0 0 0 0 0 1\n1 0 0 nan 0 0 0 1\n", ":2:", "not finite"),
-    ("tum", "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 0\n", ":2:", "quaternion norm 0 is far from 1"),
-    ("tum", "0 0 0 0 0 0 0 1\n1 0 0 0 0.5 0 0 1\n", ":2:", "quaternion norm 1.11803 is far from 1"),
-    ("kitti", "1 0 0 0 0 1 0 0 0 0 1\n", ":1:", "KITTI needs 12 fields"),
-    ("euroc", "1,0,0,0,1,0,0\n", ":1:", "at least 8 comma-separated fields"),
-    ("euroc", "1,0,0,0,1,0,0,0\n2,0,0,0,1,0,0,0,5\n", ":2:", "the 8 fields of the first"),
-    ("euroc", "1.5,0,0,0,1,0,0,0\n", ":1:", "not a whole number of nanoseconds"),
-])  # fmt: skip
+
+@pytest.mark.parametrize(
+    "fmt, text, where, reason",
+    [
+        ("tum", "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 1\n", ":2:", "TUM needs 8 fields"),
+        ("tum", "0 0 0 0 0 0 0 1\n1 0 0 x 0 0 0 1\n", ":2:", "field 4 ('x') is not a number"),
+        ("tum", "0 0 0 0 0 0 0 1\n1 0 0 nan 0 0 0 1\n", ":2:", "not finite"),
+        ("tum", "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 0\n", ":2:", "quaternion norm 0 is far from 1"),
+        ("tum", "0 0 0 0 0 0 0 1\n1 0 0 0 0.5 0 0 1\n", ":2:", "quaternion norm 1.11803 is far from 1"),
+        ("kitti", "1 0 0 0 0 1 0 0 0 0 1\n", ":1:", "KITTI needs 12 fields"),
+        ("euroc", "1,0,0,0,1,0,0\n", ":1:", "at least 8 comma-separated fields"),
+        ("euroc", "1,0,0,0,1,0,0,0\n2,0,0,0,1,0,0,0,5\n", ":2:", "the 8 fields of the first"),
+        ("euroc", "1.5,0,0,0,1,0,0,0\n", ":1:", "not a whole number of nanoseconds"),
+    ],
+)
 def test_malformed_lines_name_file_line_and_reason(fmt, text, where, reason):
     times = side(np.arange(text.count("\n"))) if fmt == "kitti" else None
     with pytest.raises(InputError) as info:
@@ -254,25 +273,25 @@ def test_duplicate_timestamps_refused_merged_or_dropped():
         parse_trajectory(ns, "euroc")
 
 
-def test_timestamps_file_checks(tmp_path):
-    poses = tmp_path / "p.txt"
-    poses.write_text("1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 1 0 1 0 0 0 0 1 0\n")
-    short = tmp_path / "t1.txt"
-    short.write_text("0.0\n")
-    with pytest.raises(InputError, match=r"t1.txt: 1 timestamps for the 2 poses"):
-        read_trajectory(poses, "kitti", timestamps=short)
-    back = tmp_path / "t2.txt"
-    back.write_text("0.5\n0.5\n")
-    with pytest.raises(InputError, match=r"t2.txt:2: timestamp 0.5 is the same as the one before it"):
-        read_trajectory(poses, "kitti", timestamps=back)
-    bad = tmp_path / "t3.txt"
-    bad.write_text("0.0\nzero\n")
-    with pytest.raises(InputError, match=r"t3.txt:2: field 1 \('zero'\) is not a number"):
-        read_trajectory(poses, "kitti", timestamps=bad)
-    tum = tmp_path / "a.tum"
-    tum.write_text("0 0 0 0 0 0 0 1\n")
-    with pytest.raises(InputError, match="carries its own timestamps"):
-        read_trajectory(tum, timestamps=short)
+KITTI_TWO_POSES = "1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 1 0 1 0 0 0 0 1 0\n"
+
+
+@pytest.mark.parametrize(
+    "poses_name, poses_text, fmt, times_text, message",
+    [
+        ("p.txt", KITTI_TWO_POSES, "kitti", "0.0\n", r"t.txt: 1 timestamps for the 2 poses"),
+        ("p.txt", KITTI_TWO_POSES, "kitti", "0.5\n0.5\n", r"t.txt:2: timestamp 0.5 is the same as the one before it"),
+        ("p.txt", KITTI_TWO_POSES, "kitti", "0.0\nzero\n", r"t.txt:2: field 1 \('zero'\) is not a number"),
+        ("a.tum", "0 0 0 0 0 0 0 1\n", None, "0.0\n", "carries its own timestamps"),
+    ],
+    ids=["too few", "not increasing", "not a number", "format with its own"],
+)
+def test_timestamps_file_checks(tmp_path, poses_name, poses_text, fmt, times_text, message):
+    poses, times = tmp_path / poses_name, tmp_path / "t.txt"
+    poses.write_text(poses_text)
+    times.write_text(times_text)
+    with pytest.raises(InputError, match=message):
+        read_trajectory(poses, fmt, timestamps=times)
 
 
 def test_unreadable_files(tmp_path):
