@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 import re
+import subprocess
+import sys
 from collections import Counter
 from pathlib import Path
 
@@ -13,6 +15,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from posegraph import identities as ids
+from posegraph.identities._coefficients import _AD1, _AD2, _AD3, _AD4, _JAC_COEFFS, _coefficient
+from posegraph.identities._linalg import _QUAD, _eq, _errors_eq
+from posegraph.identities._registry import SheetSection, by_id, records
+from posegraph.identities._samples import _unit
 from posegraph.lie import se3, series, so3
 
 SHEET = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "so3-se3-identities.txt"
@@ -85,17 +91,17 @@ def test_approximation_order(record: ids.Identity, seed: int) -> None:
 def test_order_fit_rejects_a_wrong_approximation() -> None:
     """exp((phi + dphi)^) ~ exp(dphi^) exp(phi^), the Jacobian dropped, is only of order 0."""
     rng = np.random.default_rng(0)
-    phi = rng.uniform(0.5, 3.0, (20, 1)) * ids._unit(rng, 20)
-    d = ids._unit(rng, 20)
-    fit = ids.fit_order(lambda h: ids._errors_eq(so3.exp(phi + h * d), so3.exp(h * d) @ so3.exp(phi)), order=1)
+    phi = rng.uniform(0.5, 3.0, (20, 1)) * _unit(rng, 20)
+    d = _unit(rng, 20)
+    fit = ids.fit_order(lambda h: _errors_eq(so3.exp(phi + h * d), so3.exp(h * d) @ so3.exp(phi)), order=1)
     assert abs(fit.worst_exponent - 1.0) < 0.05 and fit.deviation > 0.9
 
 
 def test_order_fit_rejects_a_higher_order_than_claimed() -> None:
     """1 + phi^ + phi^ phi^ / 2 is of order 2, so its error is h^3, not the h^2 of order 1."""
-    d = ids._unit(np.random.default_rng(1), 20)
+    d = _unit(np.random.default_rng(1), 20)
     fit = ids.fit_order(
-        lambda h: ids._errors_eq(so3.exp(h * d), np.eye(3) + so3.hat(h * d) + 0.5 * so3.hat(h * d) @ so3.hat(h * d)),
+        lambda h: _errors_eq(so3.exp(h * d), np.eye(3) + so3.hat(h * d) + 0.5 * so3.hat(h * d) @ so3.hat(h * d)),
         order=1,
     )
     assert abs(fit.worst_exponent - 3.0) < 0.05 and fit.deviation > 0.9
@@ -149,6 +155,51 @@ def test_registry_ids_unique_and_well_formed() -> None:
         assert r.kind in {"identity", "definition", "approximation"}
         assert (r.kind == "approximation") == (r.order is not None)
         assert (r.correction is None) == (r.why is None) == (r.printed_check is None)
+
+
+SECTION_MODULES = {
+    ids.SO3_ALGEBRA: "so3_algebra",
+    ids.SO3_GROUP: "so3_group",
+    ids.SO3_JACOBIAN: "so3_jacobian",
+    ids.SE3_ALGEBRA: "se3_algebra",
+    ids.SE3_GROUP: "se3_group",
+    ids.SE3_JACOBIAN: "se3_jacobian",
+    ids.SE3_INTERPOLATION: "se3_interpolation",
+}
+
+
+def test_every_check_sits_in_the_module_of_its_section() -> None:
+    for r in RECORDS:
+        declared = r.errors if r.kind == "approximation" else r.check
+        assert declared.__module__ == f"posegraph.identities.{SECTION_MODULES[r.section]}", r.id
+        assert by_id(r.id) is r
+
+
+def test_line_refuses_inconsistent_records() -> None:
+    line = SheetSection(ids.SO3_ALGEBRA).line
+    with pytest.raises(ValueError, match="order"):
+        line("so3.algebra.x", kind="approximation", printed="p", claim="c")
+    with pytest.raises(ValueError, match="order"):
+        line("so3.algebra.x", printed="p", claim="c", order=1)
+    with pytest.raises(ValueError, match="correction"):
+        line("so3.algebra.x", printed="p", claim="c", correction="true form")
+    with pytest.raises(ValueError, match="duplicate"):
+        line("so3.algebra.hat", printed="p", claim="c")(lambda rng: 0.0)
+    with pytest.raises(ValueError, match="section"):
+        SheetSection("SO(4) Lie algebra")
+    assert records() == ids.REGISTRY and len(ids.REGISTRY) == 101  # nothing was registered above
+
+
+def test_imports_without_gtsam() -> None:
+    code = (
+        "import sys; sys.modules['gtsam'] = None; sys.modules['matplotlib'] = None\n"
+        "import posegraph.identities as ids\n"
+        "assert 'gtsam' not in [m for m in sys.modules if sys.modules[m] is not None]\n"
+        "print(len(ids.REGISTRY), sorted(ids.__all__) == sorted(set(ids.__all__)))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["101", "True"]
 
 
 def _normal(text: str) -> str:
@@ -207,8 +258,8 @@ def test_quintic_4x4_leaves_the_predicted_remainder(u: list[float], v: list[floa
 
 def _twists(n: int, seed: int) -> np.ndarray:
     rng = np.random.default_rng(seed)
-    phi = rng.uniform(1e-3, np.pi - 1e-3, (n, 1)) * ids._unit(rng, n)
-    return np.concatenate([rng.uniform(0, 10, (n, 1)) * ids._unit(rng, n), phi], axis=-1)
+    phi = rng.uniform(1e-3, np.pi - 1e-3, (n, 1)) * _unit(rng, n)
+    return np.concatenate([rng.uniform(0, 10, (n, 1)) * _unit(rng, n), phi], axis=-1)
 
 
 def test_4x4_counterparts_named_in_the_corrections() -> None:
@@ -217,7 +268,7 @@ def test_4x4_counterparts_named_in_the_corrections() -> None:
     t = np.linalg.norm(xi[:, 3:], axis=-1)[:, None, None]
     xh = se3.hat(xi)
     j4 = series.jacobian_series(xh, 60)
-    integral = sum(w * series.exp_series(a * xh, 60) for a, w in ids._QUAD)
+    integral = sum(w * series.exp_series(a * xh, 60) for a, w in _QUAD)
     assert np.abs(integral - j4).max() < 1e-13 * np.abs(j4).max()
     c2, c3 = (t - np.sin(t)) / t**3, (t**2 + 2 * np.cos(t) - 2) / (2 * t**4)
     closed = np.eye(4) + 0.5 * xh + c2 * xh @ xh + c3 * xh @ xh @ xh
@@ -247,23 +298,24 @@ def test_every_fast_line_holds_for_random_seeds(seed: int) -> None:
 def test_printed_coefficients_match_the_series(angle: float, rho: float, seed: int) -> None:
     """The printed curlyT, curlyJ and Q closed forms at single hypothesis-chosen twists."""
     rng = np.random.default_rng(seed)
-    xi = np.concatenate([rho * ids._unit(rng, 1), angle * ids._unit(rng, 1)], axis=-1)
+    xi = np.concatenate([rho * _unit(rng, 1), angle * _unit(rng, 1)], axis=-1)
     t = np.array([angle])
     xc = se3.curlyhat(xi)
     mp = np.linalg.matrix_power
+
     def poly(coeffs) -> np.ndarray:
         return np.eye(6) + sum(f(t)[:, None, None] * mp(xc, k + 1) for k, f in enumerate(coeffs))
 
-    ad = poly((ids._AD1, ids._AD2, ids._AD3, ids._AD4))
-    jac = poly(ids._JAC_COEFFS)
-    assert ids._eq(ad, series.exp_series(xc, 60)) < ids.TOLERANCE
-    assert ids._eq(jac, series.jacobian_series(xc, 60)) < ids.TOLERANCE
-    assert ids._eq(se3.left_jacobian(xi), jac) < ids.TOLERANCE
+    ad = poly((_AD1, _AD2, _AD3, _AD4))
+    jac = poly(_JAC_COEFFS)
+    assert _eq(ad, series.exp_series(xc, 60)) < ids.TOLERANCE
+    assert _eq(jac, series.jacobian_series(xc, 60)) < ids.TOLERANCE
+    assert _eq(se3.left_jacobian(xi), jac) < ids.TOLERANCE
 
 
 def test_coefficient_rejects_a_singular_printed_coefficient() -> None:
     with pytest.raises(ValueError):
-        ids._coefficient([(1, 0, "cos")], 1, 1)  # cos(t)/t is not finite at 0
+        _coefficient([(1, 0, "cos")], 1, 1)  # cos(t)/t is not finite at 0
 
 
 # --------------------------------------------------------------------------- run_all and the table

@@ -284,13 +284,6 @@ LACKING_ALL = {
     "posegraph.cli.optimize_cmd",
     "posegraph.cli.smooth_cmd",
     "posegraph.conventions.variants",
-    "posegraph.identities.se3_algebra",
-    "posegraph.identities.se3_group",
-    "posegraph.identities.se3_interpolation",
-    "posegraph.identities.se3_jacobian",
-    "posegraph.identities.so3_algebra",
-    "posegraph.identities.so3_group",
-    "posegraph.identities.so3_jacobian",
 }
 NO_ALL_YET = pytest.mark.xfail(strict=True, reason="no __all__ yet: add it, then remove the module from LACKING_ALL")
 
