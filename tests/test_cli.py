@@ -1,26 +1,57 @@
-"""The command line end to end, through the installed entry point, as a user runs it."""
+"""The command line end to end, as a user runs it.
+
+Most tests call ``posegraph.cli.main`` in this process (``cli``: exit code, stdout and stderr, as from a
+process); the entry point itself, ``python -m posegraph``, what a bare start imports, and Ctrl-C run
+in a real process (``entry``).
+"""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
 import signal
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+
+from posegraph.cli import main
 
 SCRIPT = Path(sys.executable).parent / "posegraph"
 ENTRY = [str(SCRIPT)] if SCRIPT.exists() else [sys.executable, "-m", "posegraph"]
 
 
-def cli(*args: str, cwd: Path | None = None, timeout: float = 120) -> subprocess.CompletedProcess:
-    return subprocess.run([*ENTRY, *args], capture_output=True, text=True, cwd=cwd, timeout=timeout)
+@dataclass(frozen=True)
+class Outcome:
+    """What a run of the command line left: its exit code and what it printed."""
+
+    returncode: int
+    stdout: str
+    stderr: str
 
 
-def assert_one_line_error(proc: subprocess.CompletedProcess, *fragments: str) -> None:
+def cli(*args: str) -> Outcome:
+    """Run ``posegraph ARGS`` in this process (argparse's exits included)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as exc:  # argparse: --help, bad usage
+            code = exc.code if isinstance(exc.code, int) else 2
+    return Outcome(code, out.getvalue(), err.getvalue())
+
+
+def entry(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    """Run ``posegraph ARGS`` through the installed entry point, in its own process."""
+    return subprocess.run([*ENTRY, *args], capture_output=True, text=True, timeout=timeout, check=False)
+
+
+def assert_one_line_error(proc: Outcome | subprocess.CompletedProcess, *fragments: str) -> None:
     assert proc.returncode == 2, proc.stderr
     assert "Traceback" not in proc.stderr
     errors = [line for line in proc.stderr.splitlines() if "error:" in line]
@@ -30,16 +61,42 @@ def assert_one_line_error(proc: subprocess.CompletedProcess, *fragments: str) ->
 
 
 def test_help_and_module_entry_point():
-    proc = cli("--help")
+    proc = entry("--help")
     assert proc.returncode == 0
-    for command in ("optimize", "info", "datasets", "identities"):
+    for command in ("optimize", "info", "datasets", "identities", "conventions", "smooth"):
         assert command in proc.stdout
-    proc = subprocess.run([sys.executable, "-m", "posegraph", "optimize", "--help"], capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "posegraph", "optimize", "--help"], capture_output=True, text=True, check=False
+    )
     assert proc.returncode == 0
     for flag in ("--backend", "--init", "--robust", "--max-iters", "--plot", "--report", "--quiet"):
         assert flag in proc.stdout
-    proc = cli()
+    assert "{posegraph,gtsam,gtsam-custom}" in proc.stdout and "'document'" in proc.stdout  # the old name, accepted
+    proc = entry()
     assert proc.returncode == 2
+
+
+def test_an_input_error_exits_2_through_the_entry_point(tmp_path):
+    assert_one_line_error(entry("optimize", str(tmp_path / "nope.g2o"), "-o", str(tmp_path / "o.g2o")), "nope.g2o")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_startup_imports_argparse_level_things_only():
+    """--help loads neither numpy nor GTSAM; optimize without --plot never loads matplotlib."""
+    code = (
+        "import sys\n"
+        "from posegraph.cli import main\n"
+        "try:\n"
+        "    main(['--help'])\n"
+        "except SystemExit as exc:\n"
+        "    assert exc.code == 0\n"
+        "heavy = sorted(m for m in ('numpy', 'gtsam', 'matplotlib') if m in sys.modules)\n"
+        "assert not heavy, heavy\n"
+        "assert main(['optimize', 'tinyGrid3D', '-q']) == 0\n"
+        "assert 'gtsam' in sys.modules and 'matplotlib' not in sys.modules\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr
 
 
 def test_datasets_lists_the_bundled_graphs():
@@ -53,11 +110,12 @@ def test_optimize_writes_graph_report_and_plot(tmp_path):
     out, report, plot = tmp_path / "out.g2o", tmp_path / "r.json", tmp_path / "p.png"
     proc = cli("optimize", "smallGrid3D", "-o", str(out), "--report", str(report), "--plot", str(plot))
     assert proc.returncode == 0, proc.stderr
-    assert "iter" in proc.stderr and "cost" in proc.stderr  # progress
+    assert "iter" in proc.stderr and "cost" in proc.stderr and "lambda" in proc.stderr  # progress
     assert "final cost" in proc.stdout and "125" in proc.stdout and "297" in proc.stdout  # the summary
     r = json.loads(report.read_text())
     for key in ("initial_cost", "final_cost", "iterations", "time_s", "backend", "init", "termination", "history"):
         assert key in r
+    assert r["backend"] == "posegraph"
     assert r["final_cost"] == pytest.approx(517.925335, rel=1e-6)
     assert len(r["history"]) == r["iterations"] + 1
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and plot.stat().st_size > 20_000
@@ -77,9 +135,31 @@ def test_optimize_quiet_prints_only_the_summary(tmp_path):
     assert "final cost" in proc.stdout
 
 
+def test_the_old_backend_name_is_accepted(tmp_path):
+    report = tmp_path / "r.json"
+    proc = cli("optimize", "tinyGrid3D", "--backend", "document", "--report", str(report), "-q")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(report.read_text())["backend"] == "posegraph"
+
+
+def test_a_2d_graph_goes_to_gtsam(tmp_path):
+    flat = tmp_path / "flat.g2o"
+    flat.write_text(
+        "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nVERTEX_SE2 2 2 0.1 0\n"
+        "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\nEDGE_SE2 1 2 1 0 0 1 0 0 1 0 1\nEDGE_SE2 0 2 2 0 0 1 0 0 1 0 1\n"
+    )
+    report = tmp_path / "r.json"
+    proc = cli("optimize", str(flat), "--report", str(report))
+    assert proc.returncode == 0, proc.stderr
+    assert "2D graph: using the gtsam backend" in proc.stderr
+    assert json.loads(report.read_text())["backend"] == "gtsam"
+    assert_one_line_error(cli("optimize", str(flat), "--backend", "gtsam-custom"), "--backend gtsam-custom", "3D")
+
+
 @pytest.mark.parametrize("backend", ["gtsam", "gtsam-custom"])
 def test_optimize_other_backends_and_robust(tmp_path, backend):
-    proc = cli("optimize", "tinyGrid3D", "-o", str(tmp_path / "o.g2o"), "--backend", backend, "--robust", "huber:1", "-q")
+    out = str(tmp_path / "o.g2o")
+    proc = cli("optimize", "tinyGrid3D", "-o", out, "--backend", backend, "--robust", "huber:1", "-q")
     assert proc.returncode == 0, proc.stderr
 
 
@@ -127,18 +207,20 @@ def test_bad_flag_values(tmp_path):
     proc = cli("optimize", "tinyGrid3D", "-o", str(tmp_path / "o.g2o"), "--robust", "tukey:2")
     assert_one_line_error(proc, "--robust")
     proc = cli("optimize", "tinyGrid3D", "-o", str(tmp_path / "o.g2o"), "--optimizer", "gnc")
-    assert_one_line_error(proc, "--optimizer")
+    assert_one_line_error(proc, "--optimizer", "gtsam backend")
+    proc = cli("optimize", "tinyGrid3D", "--backend", "gtsam", "--optimizer", "gnc", "--robust", "huber:1")
+    assert_one_line_error(proc, "--optimizer gnc", "robust")
     proc = cli("optimize", "tinyGrid3D", "--backend", "ceres")
     assert proc.returncode == 2 and "invalid choice" in proc.stderr
+    assert_one_line_error(cli("optimize", "tinyGrid3D", "--max-iters", "0"), "--max-iters must be at least 1")
+    assert_one_line_error(cli("optimize", "tinyGrid3D", "--rel-tol", "nan"), "--rel-tol must be a number >= 0")
+    assert not (tmp_path / "o.g2o").exists()
 
 
 def test_ctrl_c_exits_cleanly_and_writes_nothing(tmp_path):
-    out = tmp_path / "o.g2o"
-    proc = subprocess.Popen(
-        [*ENTRY, "optimize", "torus3D", "--init", "file", "--backend", "gtsam", "-o", str(out), "--report",
-         str(tmp_path / "r.json")],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
+    out, report = tmp_path / "o.g2o", tmp_path / "r.json"
+    run = ["optimize", "torus3D", "--init", "file", "--backend", "gtsam", "-o", str(out), "--report", str(report)]
+    proc = subprocess.Popen([*ENTRY, *run], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     seen = ""
     deadline = time.time() + 60
     while time.time() < deadline:  # wait for the second iteration line, then interrupt

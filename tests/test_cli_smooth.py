@@ -1,4 +1,4 @@
-"""posegraph smooth end to end, through the installed entry point, as a user runs it."""
+"""posegraph smooth end to end, as a user runs it: in this process (see test_cli), Ctrl-C in a real one."""
 
 from __future__ import annotations
 
@@ -9,16 +9,15 @@ import time
 
 import numpy as np
 import pytest
+from test_cli import ENTRY, Outcome, assert_one_line_error
+from test_cli import cli as posegraph_cli
 
 from posegraph.io.trajectory import Trajectory, read_trajectory, write_trajectory
 from posegraph.trajectory.motions import add_noise, handheld
 
-from test_cli import ENTRY, assert_one_line_error  # noqa: F401  (the entry point and the error check)
-from test_cli import cli as posegraph_cli
 
-
-def cli(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
-    return posegraph_cli("smooth", *args, timeout=timeout)
+def cli(*args: str) -> Outcome:
+    return posegraph_cli("smooth", *args)
 
 
 @pytest.fixture(scope="module")
@@ -33,20 +32,22 @@ def files(tmp_path_factory):
 
 
 def test_help_lists_every_flag():
-    proc = subprocess.run([*ENTRY, "--help"], capture_output=True, text=True)
+    proc = posegraph_cli("--help")
     assert proc.returncode == 0 and "smooth" in proc.stdout
     proc = cli("--help")
     assert proc.returncode == 0
-    for flag in ("--format", "--out-format", "--timestamps", "--keyframe-dt", "--keyframe-every", "--relative",
-                 "--sigma-rot", "--sigma-trans", "--smoothness", "--max-gap", "--duplicates", "--resample-dt", "--gt",
-                 "--align", "--t-max-diff", "--plot", "--report", "--quiet"):  # fmt: skip
+    flags = (
+        "--format --out-format --timestamps --keyframe-dt --keyframe-every --relative --sigma-rot --sigma-trans "
+        "--smoothness --max-gap --duplicates --resample-dt --gt --align --t-max-diff --plot --report --quiet"
+    )
+    for flag in flags.split():
         assert flag in proc.stdout, flag
 
 
 def test_smooth_with_ground_truth_report_and_plot(files, tmp_path):
     out, report, plot = tmp_path / "out.tum", tmp_path / "r.json", tmp_path / "p.png"
-    proc = cli(str(files / "in.tum"), "-o", str(out), "--gt", str(files / "gt.tum"), "--align", "se3",
-               "--report", str(report), "--plot", str(plot))  # fmt: skip
+    flags = ["--gt", str(files / "gt.tum"), "--align", "se3", "--report", str(report), "--plot", str(plot)]
+    proc = cli(str(files / "in.tum"), "-o", str(out), *flags)
     assert proc.returncode == 0, proc.stderr
     assert "noise per pose: sigma_trans" in proc.stderr and "(estimated)" in proc.stderr  # the values used
     assert "iter" in proc.stderr and "keyframes:" in proc.stderr  # progress
@@ -70,14 +71,14 @@ def test_smooth_with_ground_truth_report_and_plot(files, tmp_path):
 
 def test_quiet_and_other_formats(files, tmp_path):
     out, times = tmp_path / "out.txt", tmp_path / "times.txt"
-    proc = cli(str(files / "in.tum"), "-o", str(out), "--out-format", "kitti", "--out-timestamps", str(times),
-               "--sigma-trans", "0.01", "--sigma-rot", "1", "--keyframe-every", "3", "-q")  # fmt: skip
+    given = ["--sigma-trans", "0.01", "--sigma-rot", "1", "--keyframe-every", "3", "-q"]
+    proc = cli(str(files / "in.tum"), "-o", str(out), "--out-format", "kitti", "--out-timestamps", str(times), *given)
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == "" and "final cost" in proc.stdout
     kitti = read_trajectory(out, "kitti", timestamps=times)
     assert len(kitti) == 901 and len(out.read_text().splitlines()[0].split()) == 12
-    proc = cli(str(out), "--timestamps", str(times), "-o", str(tmp_path / "e.csv"), "--out-format", "euroc",
-               "--resample-dt", "0.1", "-q")  # fmt: skip
+    resampled = ["-o", str(tmp_path / "e.csv"), "--out-format", "euroc", "--resample-dt", "0.1", "-q"]
+    proc = cli(str(out), "--timestamps", str(times), *resampled)
     assert proc.returncode == 0, proc.stderr
     euroc = read_trajectory(tmp_path / "e.csv")
     assert len(euroc) == 151 and np.all(np.abs(np.diff(euroc.stamps_ns) - 100_000_000) < 1000)  # float seconds in
@@ -117,6 +118,17 @@ def test_unwritable_outputs_and_bad_flags_are_refused_before_work(files, tmp_pat
     assert_one_line_error(proc, "--align needs --gt")
     proc = cli(str(files / "in.tum"), "--keyframe-dt", "0.1", "--keyframe-every", "2")
     assert proc.returncode == 2 and "not allowed with" in proc.stderr
+    for flag, value, message in (
+        ("--sigma-rot", "-1", "positive number"),
+        ("--keyframe-every", "0", "at least 1"),
+        ("--max-iters", "0", "at least 1"),
+        ("--rate", "0", "positive number"),
+        ("--t-max-diff", "nan", "positive number"),
+        ("--max-gap", "inf", "positive number"),
+    ):
+        assert_one_line_error(cli(str(files / "in.tum"), flag, value), f"{flag} must be", message)
+    proc = cli(str(files / "in.tum"), "--align", "sim2")
+    assert proc.returncode == 2 and "invalid choice" in proc.stderr and "sim3" in proc.stderr
     proc = cli(str(tmp_path / "missing.tum"))
     assert_one_line_error(proc, "missing.tum", "no such file")
     assert list(tmp_path.iterdir()) == []
@@ -128,8 +140,12 @@ def test_ctrl_c_exits_cleanly_and_writes_nothing(tmp_path):
     write_trajectory(Trajectory(t, add_noise(truth, 0.01, 0.02, seed=5), "tum"), src)
     out_dir = tmp_path / "out"
     out_dir.mkdir()
-    proc = subprocess.Popen([*ENTRY, "smooth", str(src), "-o", str(out_dir / "o.tum"), "--report",
-                             str(out_dir / "r.json")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    proc = subprocess.Popen(
+        [*ENTRY, "smooth", str(src), "-o", str(out_dir / "o.tum"), "--report", str(out_dir / "r.json")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     seen = ""
     deadline = time.time() + 60
     while time.time() < deadline:  # interrupt once the solver has started

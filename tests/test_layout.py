@@ -272,25 +272,7 @@ def public_modules() -> list[str]:
     return sorted(names)
 
 
-# LEAD: public modules without __all__ when this test was written. Each is an expected failure
-# (strict: once the module has its __all__, the test passes and says so); remove its line then.
-LACKING_ALL = {
-    "posegraph.cli",
-    "posegraph.cli.common",
-    "posegraph.cli.conventions_cmd",
-    "posegraph.cli.datasets_cmd",
-    "posegraph.cli.identities_cmd",
-    "posegraph.cli.info_cmd",
-    "posegraph.cli.optimize_cmd",
-    "posegraph.cli.smooth_cmd",
-    "posegraph.conventions.variants",
-}
-NO_ALL_YET = pytest.mark.xfail(strict=True, reason="no __all__ yet: add it, then remove the module from LACKING_ALL")
-
-
-@pytest.mark.parametrize(
-    "module", [pytest.param(m, marks=NO_ALL_YET) if m in LACKING_ALL else m for m in public_modules()]
-)
+@pytest.mark.parametrize("module", public_modules())
 def test_public_module_defines_all(module: str) -> None:
     """Every public module says what it exports (``__all__``), and every name it lists exists."""
     mod = importlib.import_module(module)

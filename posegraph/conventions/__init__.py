@@ -1,5 +1,6 @@
 """Jacobian conventions of SE(3): charts, conversions between them (``charts``, numpy only),
-and how much exact Jacobians matter on a graph (``variants``, which runs the optimiser).
+their Jacobians checked against numerical derivatives (``checks``, numpy only), and how much exact
+Jacobians matter on a graph (``variants``, which runs the optimiser).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from .charts import (
     information_phi_to_g2o,
     tangent_map,
 )
+from .checks import CHECK_TOL, DEFAULT_TWIST, JACOBIANS, JacobianChecks, check_jacobians, jacobians, sample_twists
 
 __all__ = [
     "Chart",
@@ -37,6 +39,13 @@ __all__ = [
     "G2O_ROTATION_SCALE",
     "information_g2o_to_phi",
     "information_phi_to_g2o",
+    "CHECK_TOL",
+    "DEFAULT_TWIST",
+    "JACOBIANS",
+    "JacobianChecks",
+    "check_jacobians",
+    "jacobians",
+    "sample_twists",
     "variants",
 ]
 

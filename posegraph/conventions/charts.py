@@ -38,6 +38,7 @@ g2o weighs rotation four times less.  posegraph's reader, every backend and
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -181,7 +182,9 @@ def convert_jacobian(h: ArrayLike, a: Chart, b: Chart, t: ArrayLike) -> np.ndarr
     return np.asarray(h, dtype=float) @ tangent_map(b, a, t)
 
 
-def between_jacobians(c: Chart, ti: ArrayLike, tj: ArrayLike, z: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def between_jacobians(
+    c: Chart, ti: ArrayLike, tj: ArrayLike, z: ArrayLike
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(e, H_i, H_j) of the between error e = log(Z^-1 T_i^-1 T_j), all in chart c's coordinates.
 
     The error vector is in c's order (``S^T e``); H is with respect to c's perturbation of each pose.

@@ -1,4 +1,4 @@
-"""How much do exact Jacobians matter? One graph, the document backend, four linearisations.
+"""How much do exact Jacobians matter? One graph, the posegraph backend, four linearisations.
 
 - ``exact``: the sheet's left Jacobians (the default everywhere);
 - ``J ~ 1``: ``J(e)^-1`` replaced by the identity;
@@ -19,6 +19,8 @@ from ..optimizer.lm import LevenbergMarquardt
 from ..optimizer.params import LMParams
 from ..optimizer.result import Result
 
+__all__ = ["VARIANTS", "compare_jacobians"]
+
 VARIANTS = (
     ("exact", "exact", "left"),
     ("J ~ 1", "identity", "left"),
@@ -32,7 +34,7 @@ def compare_jacobians(
 ) -> tuple[str, list[tuple[str, Result]]]:
     """(the initialisation used, [(variant, Result)]) for the variants above, from one start."""
     if graph.dim != 3:
-        raise ValueError("the Jacobian comparison runs the document backend: 3D graphs only")
+        raise ValueError("the Jacobian comparison runs the posegraph backend (SE(3)): 3D graphs only")
     start, used, _ = initial_poses(graph, init)
     gauge = graph.gauge_vertices()
     out = []

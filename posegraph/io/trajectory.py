@@ -62,6 +62,8 @@ from .text import Source, load_text, split_lines
 __all__ = [
     "Trajectory",
     "FORMATS",
+    "TIMED_FORMATS",
+    "DUPLICATES",
     "read_trajectory",
     "parse_trajectory",
     "read_timestamps",
@@ -77,12 +79,13 @@ __all__ = [
 ]
 
 FORMATS = ("tum", "kitti", "euroc", "g2o")
+TIMED_FORMATS = ("tum", "euroc")  # formats whose lines carry their times (the others: a side file, or i / rate)
 QUAT_WARN = 1e-3  # |norm - 1| past this: normalised with a warning (files with 4-6 digits stay silent)
 QUAT_MAX = 0.1  # beyond this: refused (not a rotation; columns in the wrong order?)
 ROT_WARN = 1e-3  # |C^T C - 1| (max entry) past this: projected onto SO(3) with a warning
 ROT_MAX = 0.1  # beyond this, or det(C) < 0: refused
 _EXACT = 1e-12  # rotations closer than this to orthonormal are taken as read
-DUPLICATES = ("error", "merge", "drop-later")
+DUPLICATES = ("error", "merge", "drop-later")  # what read_trajectory does with poses sharing a timestamp
 _FIELDS = {"tum": 8, "kitti": 12}
 _EUROC_MIN = 8
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?|nan|inf|infinity)\Z", re.I | re.A)
@@ -108,17 +111,20 @@ def read_trajectory(
     ``timestamps``: a side file of times in seconds, one a line, for KITTI and g2o.
     ``rate``: Hz, for times from the index when a KITTI or g2o file has no side file.
     ``duplicates``: what to do with poses sharing a timestamp ('error', 'merge', 'drop-later').
-    Raises InputError (one line: path, line, reason) for anything it cannot read.
+    Raises InputError (one line: path, line, reason) for anything it cannot read, ValueError (the
+    parameter's name first) for a bad parameter.
     """
     if duplicates not in DUPLICATES:
         raise ValueError(f"duplicates must be one of {', '.join(DUPLICATES)}, not {duplicates!r}")
+    if not (math.isfinite(rate) and rate > 0):
+        raise ValueError("rate must be a positive number")
     text, label = load_text(source, name, "trajectory file")
     fmt = format or detect_format(label, text)
     if fmt not in FORMATS:
         raise ValueError(f"unknown format {fmt!r}: expected one of {', '.join(FORMATS)}")
     times = None
     if timestamps is not None:
-        if fmt in ("tum", "euroc"):
+        if fmt in TIMED_FORMATS:
             raise InputError(label, None, f"a {fmt.upper()} file carries its own timestamps; a timestamps file is "
                                           "for KITTI and g2o")
         times = read_timestamps(timestamps)

@@ -94,19 +94,25 @@ def initial_poses(
 
 
 def _check(graph: PoseGraph, backend: str, loss: RobustLoss | None, optimizer: str, factors) -> None:
-    """Every refusal of a combination, once: ValueError (a usage error) or InputError (the graph)."""
+    """Every refusal of a combination, once: ValueError (a usage error) or InputError (the graph).
+
+    A ValueError about one parameter starts with its name (``backend ...``, ``optimizer ...``), so that a
+    command line can name its flag instead.
+    """
     if graph.num_edges == 0 and not factors:
         raise InputError(graph.source or "graph", None, "the graph has no edges: nothing to optimise")
     if optimizer not in OPTIMIZERS:
         raise ValueError(f"unknown optimizer {optimizer!r}: expected one of {', '.join(OPTIMIZERS)}")
     if backend == "gtsam-custom" and graph.dim != 3:
-        raise ValueError("the gtsam-custom backend is for 3D graphs; use the gtsam backend for 2D graphs")
+        raise ValueError("backend gtsam-custom is for 3D graphs; use the gtsam backend for 2D graphs")
     if factors and graph.dim != 3:
         raise ValueError("extra factor sets are SE(3) factors: 3D graphs only")
     if optimizer != "lm" and backend != "gtsam":
-        raise ValueError(f"the {optimizer} optimizer needs the gtsam backend (posegraph's own runs LM only)")
+        raise ValueError(f"optimizer {optimizer} needs the gtsam backend (posegraph's own runs LM only)")
     if optimizer == "gnc" and loss is not None:
-        raise ValueError("GNC makes every edge robust itself: give it no robust loss")
+        raise ValueError(
+            "optimizer gnc (graduated non-convexity, GNC) makes every edge robust itself: give it no robust loss"
+        )
 
 
 def solve(

@@ -19,7 +19,7 @@ class LMParams:
     ``max_iters`` iterations, or when lambda reaches ``lambda_upper``.
 
     GTSAM's Python wrapper cannot set the model-fidelity threshold, so
-    ``min_model_fidelity`` applies to the document backend only (GTSAM's is 1e-3,
+    ``min_model_fidelity`` applies to the posegraph backend only (GTSAM's is 1e-3,
     the default here too).
 
     The defaults differ from GTSAM's in the tolerances only (1e-8 relative and
@@ -37,6 +37,14 @@ class LMParams:
     lambda_lower: float = 0.0
     min_model_fidelity: float = 1e-3
     ordering: str = "colamd"
+
+    def __post_init__(self) -> None:
+        """Refuse settings no optimiser can run with (ValueError naming the field first)."""
+        if self.max_iters < 1:
+            raise ValueError("max_iters must be at least 1")
+        for name in ("relative_tol", "absolute_tol", "error_tol"):
+            if not getattr(self, name) >= 0:  # NaN too
+                raise ValueError(f"{name} must be a number >= 0")
 
     def to_gtsam(self):
         """The same settings as ``gtsam.LevenbergMarquardtParams``."""

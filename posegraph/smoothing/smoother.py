@@ -84,6 +84,8 @@ class SmoothOptions:
     an iteration lowers the cost by less than this per input pose (the poses then move by a few
     hundredths of their noise); refine: try the translation PSDs re-estimated with the smoothed
     rotations (see the module notes).
+
+    A bad value raises ValueError, its message starting with the field's name.
     """
 
     keyframe_dt: float | None = None
@@ -112,6 +114,9 @@ class SmoothOptions:
             raise ValueError("smoothness must be a positive number")
         if self.max_iters < 1:
             raise ValueError("max_iters must be at least 1")
+        for name in ("relative_tol", "absolute_tol_per_pose"):
+            if not getattr(self, name) >= 0:  # NaN too
+                raise ValueError(f"{name} must be a number >= 0")
 
 
 @dataclass(frozen=True)
@@ -247,7 +252,7 @@ def smooth(
     start = time.perf_counter()
     o = options
     if len(traj) < 3:
-        raise ValueError("smoothing needs at least 3 poses")
+        raise ValueError(f"{traj.source}: {len(traj)} poses: smoothing needs at least 3")
     t = relative_times(traj)
     med = float(np.median(np.diff(t)))
     max_gap = o.max_gap if o.max_gap is not None else max(DEFAULT_MAX_GAP_S, DEFAULT_MAX_GAP_INTERVALS * med)
