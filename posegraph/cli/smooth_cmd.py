@@ -161,9 +161,10 @@ def _check_flags(args: argparse.Namespace) -> None:
                 raise UsageError(f"{flag} needs --gt FILE")
     if args.output is None and args.out_timestamps:
         raise UsageError("--out-timestamps needs --output")
-    for flag, value in (("--t-max-diff", args.t_max_diff), ("--rpe-delta", args.rpe_delta)):
-        if not (math.isfinite(value) and value > 0):  # posegraph.trajectory.metrics.evaluate does not check them
-            raise UsageError(f"{flag} must be a positive number")
+    from ..trajectory.metrics import check_settings
+
+    with usage_errors(flag_names("align", "t_max_diff", "rpe_delta")):
+        check_settings(args.align, args.t_max_diff, args.rpe_delta)
 
 
 def _options(args: argparse.Namespace):

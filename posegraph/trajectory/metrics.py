@@ -28,7 +28,7 @@ import numpy as np
 from ..lie import so3
 from .model import Trajectory
 
-__all__ = ["ALIGNMENTS", "Stats", "Errors", "associate", "alignment", "apply_alignment", "evaluate"]
+__all__ = ["ALIGNMENTS", "Stats", "Errors", "associate", "alignment", "apply_alignment", "check_settings", "evaluate"]
 
 ALIGNMENTS = ("none", "se3", "sim3")
 
@@ -144,6 +144,15 @@ def _relative(poses: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
     return out
 
 
+def check_settings(align: str = "none", t_max_diff: float = 0.01, rpe_delta: float = 1.0) -> None:
+    """ValueError, naming the parameter first, for settings ``evaluate`` cannot use."""
+    if align not in ALIGNMENTS:
+        raise ValueError(f"align {align!r} is unknown: expected one of {', '.join(ALIGNMENTS)}")
+    for name, value in (("t_max_diff", t_max_diff), ("rpe_delta", rpe_delta)):
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be a positive number")
+
+
 def evaluate(
     estimate: Trajectory,
     ground_truth: Trajectory,
@@ -155,6 +164,7 @@ def evaluate(
 
     Raises ValueError when fewer than 2 poses match (with the count) or the alignment is degenerate.
     """
+    check_settings(align, t_max_diff, rpe_delta)
     t_est, est, t_gt, gt = estimate.timestamps, estimate.poses, ground_truth.timestamps, ground_truth.poses
     i_est, i_gt = associate(t_est, t_gt, t_max_diff)
     if i_est.size < 2:
