@@ -121,7 +121,7 @@ class FactorSet:
             rh = sqrt_w[:, None, None, None] * rh
         return Linearization(self.keys, r, rh, cost)
 
-    def reframed(self, w_inv: np.ndarray) -> "FactorSet":
+    def reframed(self, w_inv: np.ndarray) -> FactorSet:
         """The same factors for poses given in another world frame, ``T' = W^-1 T`` (w_inv: (4, 4)).
 
         Relative measurements do not change; absolute ones become ``W^-1 Z``.  Every
@@ -131,7 +131,7 @@ class FactorSet:
             return self
         return dataclasses.replace(self, measured=np.asarray(w_inv, dtype=float) @ self.measured)
 
-    def take(self, index) -> "FactorSet":
+    def take(self, index) -> FactorSet:
         """The factors at ``index`` (an index array, a mask or a slice), as a set of the same kind."""
         changes = {}
         for f in dataclasses.fields(self):

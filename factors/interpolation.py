@@ -33,6 +33,7 @@ from .base import FactorSet, indices, scalars
 
 __all__ = ["interpolate_with_jacobian", "InterpolationFactors", "InterpolatedBetweenFactors"]
 
+
 def interpolate_with_jacobian(
     t1: np.ndarray, t2: np.ndarray, alpha: np.ndarray, jacobians: bool, mode: str = "exact"
 ) -> tuple[np.ndarray, np.ndarray | None]:

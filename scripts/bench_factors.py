@@ -51,7 +51,9 @@ def main() -> None:
     model_info = charts.swap_matrix(sqrt_info[0].T @ sqrt_info[0])
     for k in range(m):
         builtin.add(
-            gtsam.BetweenFactorPose3(int(i[k]), int(j[k]), gtsam.Pose3(z[k]), gtsam.noiseModel.Gaussian.Information(model_info))
+            gtsam.BetweenFactorPose3(
+                int(i[k]), int(j[k]), gtsam.Pose3(z[k]), gtsam.noiseModel.Gaussian.Information(model_info)
+            )
         )
     adapter = gtsam.NonlinearFactorGraph()
     for f in custom_factors(between):

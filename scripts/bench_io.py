@@ -20,8 +20,7 @@ from pathlib import Path
 import gtsam
 import numpy as np
 
-from posegraph.io import datasets
-from posegraph.io import read_g2o
+from posegraph.io import datasets, read_g2o
 
 DEFAULT = ("city10000", "torus3D")
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "datasets"

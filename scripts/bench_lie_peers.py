@@ -45,7 +45,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from peers import lie, report  # noqa: E402
+from peers import lie, report
 
 FUNCTIONS = {
     "exp": "exp(xi) (4x4)",
@@ -71,13 +71,19 @@ def references(grid):
             t_ref = ref.se3_exp(xi)
             j_ref = ref.se3_left_jacobian(xi)
             with mp.workdps(ref.DIGITS):
-                rows.append((xi, {
-                    "exp": t_ref,
-                    "log": mp.matrix([mp.mpf(float(v)) for v in xi]),
-                    "left_jacobian": j_ref,
-                    "left_jacobian_inv": mp.inverse(j_ref),
-                    "q_matrix": j_ref[0:3, 3:6],
-                }, ref.to_numpy(t_ref)))  # fmt: skip
+                rows.append(
+                    (
+                        xi,
+                        {
+                            "exp": t_ref,
+                            "log": mp.matrix([mp.mpf(float(v)) for v in xi]),
+                            "left_jacobian": j_ref,
+                            "left_jacobian_inv": mp.inverse(j_ref),
+                            "q_matrix": j_ref[0:3, 3:6],
+                        },
+                        ref.to_numpy(t_ref),
+                    )
+                )
         out.append(rows)
     return out
 
@@ -133,8 +139,11 @@ def throughput(libs, n: int, repeat: int, loop_n: int) -> dict[str, dict]:
     for lib in libs:
         if hasattr(lib, "remote_speed"):
             info = lib.remote_speed
-            row = {"how": f"loop of {info['elements']:,}, extrapolated (separate interpreter)",
-                   "exp": info["per_element"]["exp"] * 1e6, "log": info["per_element"]["log"] * 1e6}  # fmt: skip
+            row = {
+                "how": f"loop of {info['elements']:,}, extrapolated (separate interpreter)",
+                "exp": info["per_element"]["exp"] * 1e6,
+                "log": info["per_element"]["log"] * 1e6,
+            }
             out[lib.name] = row
             print(f"{lib.name:<16} exp {row['exp']:8.3f} s/1e6   log {row['log']:8.3f} s/1e6   ({row['how']})")
             continue
@@ -248,18 +257,22 @@ def render(libs, missing, errors, problems, speed, args, angle_labels, total) ->
     lines.append("### posegraph against every peer, function by function and angle by angle")
     lines.append("")
     strict = len(above) + sum(c for c, _, _ in rounding.values())
-    lines.append(f"{cells} comparisons (function x angle x peer). posegraph's error is at most the peer's in "
-                 f"{cells - strict}; it is above the peer's but at the rounding level (at most {ROUNDING:g}, "
-                 f"a few units in the last place) in {strict - len(above)}; above the peer's and above the "
-                 f"rounding level in {len(above)}" + (":" if above else "."))  # fmt: skip
+    lines.append(
+        f"{cells} comparisons (function x angle x peer). posegraph's error is at most the peer's in "
+        f"{cells - strict}; it is above the peer's but at the rounding level (at most {ROUNDING:g}, "
+        f"a few units in the last place) in {strict - len(above)}; above the peer's and above the "
+        f"rounding level in {len(above)}" + (":" if above else ".")
+    )
     lines.append("")
     if above:
         lines += [f"- {x}" for x in above]
         lines.append("")
     if rounding:
         rows = [[FUNCTIONS[f], name, str(c), fmt(w), fmt(p)] for (f, name), (c, w, p) in rounding.items()]
-        lines.append("The rounding-level cells, by function and peer (the largest posegraph error among them, "
-                     "and the peer's error in that cell):")  # fmt: skip
+        lines.append(
+            "The rounding-level cells, by function and peer (the largest posegraph error among them, "
+            "and the peer's error in that cell):"
+        )
         lines.append("")
         lines.append(report.table(["function", "peer", "cells", "posegraph", "peer"], rows, "llrrr"))
         lines.append("")
@@ -290,18 +303,28 @@ def render(libs, missing, errors, problems, speed, args, angle_labels, total) ->
     rows = []
     for lib in libs:
         s = speed[lib.name]
-        rows.append([lib.name, f"{s['exp']:.3g}", f"{1 / s['exp']:.3g}", f"{s['log']:.3g}", f"{1 / s['log']:.3g}",
-                     s["how"]])  # fmt: skip
+        rows.append(
+            [lib.name, f"{s['exp']:.3g}", f"{1 / s['exp']:.3g}", f"{s['log']:.3g}", f"{1 / s['log']:.3g}", s["how"]]
+        )
         if "exp_native" in s:
-            rows.append([
-                f"{lib.name}, own parameters", f"{s['exp_native']:.3g}", f"{1 / s['exp_native']:.3g}",
-                f"{s['log_native']:.3g}", f"{1 / s['log_native']:.3g}",
-                "exp to / log from its wxyz + xyz parameters instead of 4x4 matrices",
-            ])  # fmt: skip
+            rows.append(
+                [
+                    f"{lib.name}, own parameters",
+                    f"{s['exp_native']:.3g}",
+                    f"{1 / s['exp_native']:.3g}",
+                    f"{s['log_native']:.3g}",
+                    f"{1 / s['log_native']:.3g}",
+                    "exp to / log from its wxyz + xyz parameters instead of 4x4 matrices",
+                ]
+            )
     lines.append(report.table(["library", "exp s", "exp M/s", "log s", "log M/s", "how"], rows, "lrrrrl"))
     lines.append("")
-    jax_rows = [f"{n}: first call {speed[n]['exp_first']:.2f} s (exp), {speed[n]['log_first']:.2f} s (log) including "
-                "jit compilation" for n in speed if n == "jaxlie"]  # fmt: skip
+    jax_rows = [
+        f"{n}: first call {speed[n]['exp_first']:.2f} s (exp), {speed[n]['log_first']:.2f} s (log) including "
+        "jit compilation"
+        for n in speed
+        if n == "jaxlie"
+    ]
     if jax_rows:
         lines.append("Compilation: " + "; ".join(jax_rows) + ".")
         lines.append("")
@@ -330,8 +353,13 @@ def plot(libs, errors, angles, labels, path: Path) -> None:
             if e is None:
                 continue
             y = np.array([min(max(v, FLOOR), 1e3) for v in e])
-            kw = dict(label=lib.name, color=colors[k % len(colors)], lw=2.4 if lib.name == "posegraph" else 1.2,
-                      ms=4, zorder=3 if lib.name == "posegraph" else 2)  # fmt: skip
+            kw = dict(
+                label=lib.name,
+                color=colors[k % len(colors)],
+                lw=2.4 if lib.name == "posegraph" else 1.2,
+                ms=4,
+                zorder=3 if lib.name == "posegraph" else 2,
+            )
             axes[0, col].plot(x_small, y, styles[k % len(styles)], **kw)
             axes[1, col].plot(x_pi, y[near], styles[k % len(styles)], **kw)
         axes[0, col].set_title(title, fontsize=10)
@@ -346,8 +374,10 @@ def plot(libs, errors, angles, labels, path: Path) -> None:
         ax.set_ylabel(f"max relative error (exact 0 at {FLOOR:g})", fontsize=8)
     handles, names = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, names, loc="lower center", ncol=len(names), fontsize=8, frameon=False)
-    fig.suptitle("SE(3) kernels against 50-digit references (posegraph's conventions): near 0 (top), near pi (bottom)",
-                 fontsize=11)  # fmt: skip
+    fig.suptitle(
+        "SE(3) kernels against 50-digit references (posegraph's conventions): near 0 (top), near pi (bottom)",
+        fontsize=11,
+    )
     fig.tight_layout(rect=(0, 0.04, 1, 0.96))
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=100, format="png")
@@ -363,8 +393,11 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=1_000_000, help="elements for throughput (default 1e6)")
     parser.add_argument("--repeat", type=int, default=3, help="runs per throughput figure, median (default 3)")
     parser.add_argument("--loop-n", type=int, default=20_000, help="elements timed for per-element loops")
-    parser.add_argument("--numpy1-python", default="",
-                        help="interpreter with numpy<2 and sophuspy, for Sophus (it crashes under numpy 2)")
+    parser.add_argument(
+        "--numpy1-python",
+        default="",
+        help="interpreter with numpy<2 and sophuspy, for Sophus (it crashes under numpy 2)",
+    )
     parser.add_argument("--no-write", action="store_true", help="print only; leave docs/ alone")
     args = parser.parse_args()
     warnings.simplefilter("ignore")
@@ -407,11 +440,18 @@ def main() -> None:
 
         report.write_section("bench_lie_peers", body)
         docs = report.REPO / "docs"
-        write_json(docs / "benchmarks_lie.json", {
-            "machine": report.machine(), "libraries": {lib.name: lib.version for lib in libs}, "missing": missing,
-            "angles": list(accuracy.ANGLE_LABELS), "errors": errors,
-            "problems": {f"{f} {n}": m for (f, n), m in problems.items()}, "throughput": speed,
-        })  # fmt: skip
+        write_json(
+            docs / "benchmarks_lie.json",
+            {
+                "machine": report.machine(),
+                "libraries": {lib.name: lib.version for lib in libs},
+                "missing": missing,
+                "angles": list(accuracy.ANGLE_LABELS),
+                "errors": errors,
+                "problems": {f"{f} {n}": m for (f, n), m in problems.items()},
+                "throughput": speed,
+            },
+        )
         plot(libs, errors, accuracy.ANGLES, accuracy.ANGLE_LABELS, docs / "benchmarks_lie.png")
         print(f"wrote {report.DOC}, {docs / 'benchmarks_lie.png'}, {docs / 'benchmarks_lie.json'}")
 

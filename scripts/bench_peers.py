@@ -47,7 +47,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from peers import report, solvers  # noqa: E402
+from peers import report, solvers
 
 CHILD = Path(__file__).resolve().parent / "peers" / "child.py"
 LABELS = {
@@ -66,14 +66,22 @@ PROBES = {
     "ceres": "import pyceres; pyceres.Problem()",
     "mrob": "import numpy, mrob; mrob.SE3(numpy.zeros(6)).T()",
 }
-DISTS = {"posegraph": "posegraph", "posegraph-file": "posegraph", "gtsam": "gtsam", "g2o": "g2opy",
-         "ceres": "pyceres", "mrob": "mrob"}  # fmt: skip
+DISTS = {
+    "posegraph": "posegraph",
+    "posegraph-file": "posegraph",
+    "gtsam": "gtsam",
+    "g2o": "g2opy",
+    "ceres": "pyceres",
+    "mrob": "mrob",
+}
 
 
 def probe(peer: str, python: str) -> tuple[bool, str]:
     """(works, version or the reason it does not) of a peer under interpreter ``python``."""
-    code = (PROBES[peer] + "\nfrom importlib.metadata import version\n"
-            f"print(version({DISTS[peer]!r}), 'numpy', version('numpy'))")  # fmt: skip
+    code = (
+        PROBES[peer] + "\nfrom importlib.metadata import version\n"
+        f"print(version({DISTS[peer]!r}), 'numpy', version('numpy'))"
+    )
     try:
         proc = subprocess.run([python, "-c", code], capture_output=True, text=True, timeout=120)
     except (OSError, subprocess.TimeoutExpired) as exc:
@@ -93,8 +101,7 @@ def run_child(python: str, job: dict, timeout: float) -> dict:
         return {"status": "timeout"}
     if proc.returncode != 0:
         lines = [x for x in proc.stderr.strip().splitlines() if x.strip()]
-        why = (f"signal {-proc.returncode}" if proc.returncode < 0
-               else lines[-1] if lines else f"exit {proc.returncode}")  # fmt: skip
+        why = f"signal {-proc.returncode}" if proc.returncode < 0 else lines[-1] if lines else f"exit {proc.returncode}"
         return {"status": f"failed: {why}"}
     out = json.loads(proc.stdout.strip().splitlines()[-1])
     out["status"] = "ok"
@@ -136,22 +143,32 @@ def fmt_excess(c: float, best: float) -> str:
 
 
 def main() -> None:
-    from posegraph.io import datasets
     from posegraph.bridge import gtsam_cost
+    from posegraph.io import datasets
     from posegraph.optimizer import graph_cost
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="runs per case, median time (default 3)")
-    parser.add_argument("--long", type=float, default=20.0,
-                        help="a case whose first run takes longer than this (s) is run once (default 20)")
+    parser.add_argument(
+        "--long",
+        type=float,
+        default=20.0,
+        help="a case whose first run takes longer than this (s) is run once (default 20)",
+    )
     parser.add_argument("--timeout", type=float, default=300.0, help="time limit of one run, s (default 300)")
     parser.add_argument("--datasets", default="", help="comma-separated names (default: all bundled)")
     parser.add_argument("--peers", default="", help=f"comma-separated, from {','.join(solvers.RUNNERS)} (default all)")
-    parser.add_argument("--numpy1-python", default=sys.executable,
-                        help="interpreter with mrob and numpy<2, for mrob (it crashes under numpy 2)")
+    parser.add_argument(
+        "--numpy1-python",
+        default=sys.executable,
+        help="interpreter with mrob and numpy<2, for mrob (it crashes under numpy 2)",
+    )
     parser.add_argument("--no-write", action="store_true", help="print only; leave docs/ alone")
-    parser.add_argument("--replot", action="store_true",
-                        help="only redraw docs/benchmarks_solvers.png from docs/benchmarks_solvers.json")
+    parser.add_argument(
+        "--replot",
+        action="store_true",
+        help="only redraw docs/benchmarks_solvers.png from docs/benchmarks_solvers.json",
+    )
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     if args.replot:
@@ -165,8 +182,11 @@ def main() -> None:
     pythons = {p: (args.numpy1_python if p == "mrob" else sys.executable) for p in peers}
     status = {p: probe(p, pythons[p]) for p in peers}
     for p in peers:
-        print(f"{LABELS[p]:<24} {'ok ' if status[p][0] else 'n/a'} {status[p][1]}"
-              + (f" ({pythons[p]})" if pythons[p] != sys.executable else ""), flush=True)  # fmt: skip
+        print(
+            f"{LABELS[p]:<24} {'ok ' if status[p][0] else 'n/a'} {status[p][1]}"
+            + (f" ({pythons[p]})" if pythons[p] != sys.executable else ""),
+            flush=True,
+        )
     active = [p for p in peers if status[p][0]]
 
     started = time.perf_counter()
@@ -177,8 +197,13 @@ def main() -> None:
             graph = datasets.load(name)
             npz = str(Path(tmp) / f"{name}.npz")
             np.savez(npz, **solvers.problem_arrays(graph))
-            meta[name] = {"dim": graph.dim, "vertices": graph.num_vertices, "edges": graph.num_edges,
-                          "start_cost": gtsam_cost(graph), "reference": datasets.info(name).reference_cost}  # fmt: skip
+            meta[name] = {
+                "dim": graph.dim,
+                "vertices": graph.num_vertices,
+                "edges": graph.num_edges,
+                "start_cost": gtsam_cost(graph),
+                "reference": datasets.info(name).reference_cost,
+            }
             results[name] = {}
             for p in active:
                 r = bench_case(p, pythons[p], name, npz, tmp, args)
@@ -189,8 +214,10 @@ def main() -> None:
                 results[name][p] = r
                 shown = r["status"]
                 if r["status"] == "ok":
-                    shown = (f"cost {fmt_cost(r['cost']):>14}  {r['time']:8.3f} s  {r['iterations']:>3} it  "
-                             f"{r['peak_mib']:6.0f} MiB  ({r['runs']} runs)")  # fmt: skip
+                    shown = (
+                        f"cost {fmt_cost(r['cost']):>14}  {r['time']:8.3f} s  {r['iterations']:>3} it  "
+                        f"{r['peak_mib']:6.0f} MiB  ({r['runs']} runs)"
+                    )
                 print(f"{name:<15} {LABELS[p]:<24} {shown}", flush=True)
     total = time.perf_counter() - started
     print(f"total {total:.0f} s")
@@ -201,8 +228,12 @@ def main() -> None:
     if not args.no_write:
         report.write_section("bench_peers", body)
         docs = report.REPO / "docs"
-        raw = {"machine": report.machine(), "peers": {p: list(status[p]) for p in peers}, "meta": meta,
-               "results": results}  # fmt: skip
+        raw = {
+            "machine": report.machine(),
+            "peers": {p: list(status[p]) for p in peers},
+            "meta": meta,
+            "results": results,
+        }
         from posegraph.io.atomic import write_json
 
         write_json(docs / "benchmarks_solvers.json", raw)
@@ -255,9 +286,15 @@ def render(names, peers, status, pythons, results, meta, args, total) -> str:
             r = res[p]
             row.append(f"{fmt_cost(r['cost'])} ({fmt_excess(r['cost'], best)})" if r["status"] == "ok" else r["status"])
         rows.append(row)
-    lines += ["### Final cost (GTSAM's cost for every peer) and excess over the lowest", "",
-              "reference: the lowest cost `datasets/README.md` records (GTSAM 4.3.0's LM from the file's "
-              "guess or from a chordal start).", "", report.table(header, rows), ""]  # fmt: skip
+    lines += [
+        "### Final cost (GTSAM's cost for every peer) and excess over the lowest",
+        "",
+        "reference: the lowest cost `datasets/README.md` records (GTSAM 4.3.0's LM from the file's "
+        "guess or from a chordal start).",
+        "",
+        report.table(header, rows),
+        "",
+    ]
 
     # 2. time and iterations
     header = ["dataset"] + [LABELS[p] for p in active]
@@ -283,8 +320,12 @@ def render(names, peers, status, pythons, results, meta, args, total) -> str:
             ok = r["status"] == "ok"
             row.append(f"{r['peak_mib']:.0f} (+{r['peak_mib'] - r['base_mib']:.0f})" if ok else r["status"])
         rows.append(row)
-    lines += ["### Peak memory, MiB (in parentheses: the growth during construction and solve)", "",
-              report.table(header, rows), ""]  # fmt: skip
+    lines += [
+        "### Peak memory, MiB (in parentheses: the growth during construction and solve)",
+        "",
+        report.table(header, rows),
+        "",
+    ]
 
     # 4. notes computed from the numbers
     notes = []
@@ -302,12 +343,16 @@ def render(names, peers, status, pythons, results, meta, args, total) -> str:
         pg = res.get("posegraph")
         ref = meta[n]["reference"]
         if pg and pg["status"] == "ok" and ref and (ref - pg["cost"]) / ref > 1e-6:
-            notes.append(f"{n}: posegraph's default reaches {fmt_cost(pg['cost'])}, below the reference "
-                         f"{ref:.9g} of datasets/README.md (from its {pg.get('init', '?')} start).")  # fmt: skip
+            notes.append(
+                f"{n}: posegraph's default reaches {fmt_cost(pg['cost'])}, below the reference "
+                f"{ref:.9g} of datasets/README.md (from its {pg.get('init', '?')} start)."
+            )
         if pg and pg["status"] == "ok" and (pg["cost"] - best) / best > 1e-9:
             who = min((p for p in active if res[p]["status"] == "ok"), key=lambda p: res[p]["cost"])
-            notes.append(f"{n}: posegraph's default ({fmt_cost(pg['cost'])}) is above the lowest, "
-                         f"{LABELS[who]}'s {fmt_cost(best)} (+{(pg['cost'] - best) / best:.1e}).")  # fmt: skip
+            notes.append(
+                f"{n}: posegraph's default ({fmt_cost(pg['cost'])}) is above the lowest, "
+                f"{LABELS[who]}'s {fmt_cost(best)} (+{(pg['cost'] - best) / best:.1e})."
+            )
     notes.append(f"GTSAM's cost and posegraph's own `graph_cost` agree on every result to {worst:.1e} (relative).")
     lines += ["### Notes from this run", ""] + [f"- {x}" for x in notes] + [""]
     lines.append("![time against final cost relative to the lowest](benchmarks_solvers.png)")
@@ -357,10 +402,9 @@ def plot(names, active, results, path: Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
 
     from posegraph.io.atomic import atomic_path
-
-    from matplotlib.ticker import NullFormatter
 
     floor = 1e-10  # within 1e-9 of the lowest: drawn here, as the lowest
     cols = 5
@@ -376,8 +420,15 @@ def plot(names, active, results, path: Path) -> None:
                 continue
             rel = (r["cost"] - best) / best
             y = floor if rel <= 1e-9 else rel
-            ax.scatter(r["time"], y, marker=markers[p], color=colors[p], s=60 if p == "posegraph" else 36,
-                       label=LABELS[p], zorder=3)  # fmt: skip
+            ax.scatter(
+                r["time"],
+                y,
+                marker=markers[p],
+                color=colors[p],
+                s=60 if p == "posegraph" else 36,
+                label=LABELS[p],
+                zorder=3,
+            )
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_ylim(floor / 5, None)
@@ -386,7 +437,7 @@ def plot(names, active, results, path: Path) -> None:
         ax.grid(True, which="major", alpha=0.3)
         ax.set_xlabel("solve time, s", fontsize=8)
         ax.tick_params(labelsize=7)
-    for ax in axes.ravel()[len(names):]:
+    for ax in axes.ravel()[len(names) :]:
         ax.axis("off")
     for ax in axes[:, 0]:
         ax.set_ylabel("cost / lowest - 1 (lowest drawn at 1e-10)", fontsize=8)

@@ -157,8 +157,12 @@ def child(job: dict) -> dict:
             r = smooth(Trajectory(t, z, "tum"))
             times.append(time.perf_counter() - t0)
             poses = r.trajectory.poses
-            out.update(iterations=max(p.result.iterations for p in r.pieces if p.result), keyframe_every=r.keyframe_every,
-                       sigma_trans=r.noise.sigma_trans, sigma_rot_deg=float(np.degrees(r.noise.sigma_rot)))
+            out.update(
+                iterations=max(p.result.iterations for p in r.pieces if p.result),
+                keyframe_every=r.keyframe_every,
+                sigma_trans=r.noise.sigma_trans,
+                sigma_rot_deg=float(np.degrees(r.noise.sigma_rot)),
+            )
         elif job["kind"] == "tune":
             return tune_wnoa(case)
         else:
@@ -177,8 +181,12 @@ def _big_stack() -> None:
 
 def run_child(job: dict, allow_failure: bool = False, big_stack: bool = False) -> dict:
     """A child's result; a failed child raises, or with ``allow_failure`` gives {'failed': why}."""
-    proc = subprocess.run([sys.executable, os.path.abspath(__file__), "--child", json.dumps(job)],
-                          capture_output=True, text=True, preexec_fn=_big_stack if big_stack else None)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, os.path.abspath(__file__), "--child", json.dumps(job)],
+        capture_output=True,
+        text=True,
+        preexec_fn=_big_stack if big_stack else None,
+    )
     if proc.returncode != 0:
         why = f"signal {-proc.returncode}" if proc.returncode < 0 else f"exit {proc.returncode}"
         if allow_failure:
@@ -189,10 +197,12 @@ def run_child(job: dict, allow_failure: bool = False, big_stack: bool = False) -
 
 def run_measured(cmd: list[str]) -> tuple[float, float, subprocess.CompletedProcess]:
     """(wall s, peak MB, process) of a command, measured by a wrapper that has it as its only child."""
-    wrapper = ("import resource, subprocess, sys, time, json; t0 = time.perf_counter(); "
-               "p = subprocess.run(sys.argv[1:], capture_output=True, text=True); "
-               "print(json.dumps([time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,"
-               " p.returncode, p.stdout, p.stderr]))")  # fmt: skip
+    wrapper = (
+        "import resource, subprocess, sys, time, json; t0 = time.perf_counter(); "
+        "p = subprocess.run(sys.argv[1:], capture_output=True, text=True); "
+        "print(json.dumps([time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,"
+        " p.returncode, p.stdout, p.stderr]))"
+    )
     proc = subprocess.run([sys.executable, "-c", wrapper, *cmd], capture_output=True, text=True)
     wall, peak, code, out, err = json.loads(proc.stdout)
     return wall, peak, subprocess.CompletedProcess(cmd, code, out, err)
@@ -236,15 +246,48 @@ def main() -> int:
         win = ours["ape_trans"] < base["ape_trans"] and ours["ape_rot"] < base["ape_rot"]
         wins += win
         faster += ours["time"] <= base["time"]
-        rows.append([name(case), t.size, f"{100 * a_in[0]:.3f}", f"{a_in[1]:.3f}",
-                     f"{100 * base['ape_trans']:.3f}", f"{base['ape_rot']:.3f}", f"{base['time']:.2f}",
-                     f"{base['peak_mb']:.0f}", f"{100 * ours['ape_trans']:.3f}", f"{ours['ape_rot']:.3f}",
-                     f"{ours['time']:.2f}", f"{ours['peak_mb']:.0f}", "yes" if win else "NO"])  # fmt: skip
+        rows.append(
+            [
+                name(case),
+                t.size,
+                f"{100 * a_in[0]:.3f}",
+                f"{a_in[1]:.3f}",
+                f"{100 * base['ape_trans']:.3f}",
+                f"{base['ape_rot']:.3f}",
+                f"{base['time']:.2f}",
+                f"{base['peak_mb']:.0f}",
+                f"{100 * ours['ape_trans']:.3f}",
+                f"{ours['ape_rot']:.3f}",
+                f"{ours['time']:.2f}",
+                f"{ours['peak_mb']:.0f}",
+                "yes" if win else "NO",
+            ]
+        )
         print(f"done: {name(case)}", file=sys.stderr, flush=True)
-    print("APE RMSE against the truth (translation cm, rotation deg), time s (median of "
-          f"{args.repeat}), peak memory MB (own process)\n")
-    print(table(["case", "poses", "input cm", "input deg", "WNOA cm", "WNOA deg", "WNOA s", "WNOA MB",
-                 "smooth cm", "smooth deg", "smooth s", "smooth MB", "both lower"], rows))  # fmt: skip
+    print(
+        "APE RMSE against the truth (translation cm, rotation deg), time s (median of "
+        f"{args.repeat}), peak memory MB (own process)\n"
+    )
+    print(
+        table(
+            [
+                "case",
+                "poses",
+                "input cm",
+                "input deg",
+                "WNOA cm",
+                "WNOA deg",
+                "WNOA s",
+                "WNOA MB",
+                "smooth cm",
+                "smooth deg",
+                "smooth s",
+                "smooth MB",
+                "both lower",
+            ],
+            rows,
+        )
+    )
 
     print("\nClean trajectories (no noise added): APE against the exact truth and the estimated noise floor\n")
     clean_rows, clean_ok = [], 0
@@ -253,35 +296,72 @@ def main() -> int:
         ok = res["out"][0] <= res["in"][0] + res["floor"][0] and res["out"][1] <= res["in"][1] + res["floor"][1]
         clean_ok += ok
         label = f"{motion} {rate} Hz, " + (f"TUM {decimals} decimals" if decimals else "exact")
-        clean_rows.append([label, f"{1000 * res['in'][0]:.4f}", f"{res['in'][1]:.5f}", f"{1000 * res['out'][0]:.4f}",
-                           f"{res['out'][1]:.5f}", f"{1000 * res['floor'][0]:.4f}", f"{res['floor'][1]:.5f}",
-                           "yes" if ok else "NO"])  # fmt: skip
-    print(table(["trajectory", "input mm", "input deg", "smooth mm", "smooth deg", "floor mm", "floor deg",
-                 "within floor"], clean_rows))  # fmt: skip
+        clean_rows.append(
+            [
+                label,
+                f"{1000 * res['in'][0]:.4f}",
+                f"{res['in'][1]:.5f}",
+                f"{1000 * res['out'][0]:.4f}",
+                f"{res['out'][1]:.5f}",
+                f"{1000 * res['floor'][0]:.4f}",
+                f"{res['floor'][1]:.5f}",
+                "yes" if ok else "NO",
+            ]
+        )
+    print(
+        table(
+            ["trajectory", "input mm", "input deg", "smooth mm", "smooth deg", "floor mm", "floor deg", "within floor"],
+            clean_rows,
+        )
+    )
 
     large = None
     if not args.skip_large:
         large = large_case()
         print("\n100,000 poses (hand-held, 200 Hz, 500 s, 1 cm, 1 deg)\n")
         w = large["wnoa"]
-        wnoa_row = (["GTSAM WNOA (tuned, in-process call, unlimited stack)", large["n"], f"{100 * w['ape_trans']:.3f}",
-                     f"{w['ape_rot']:.3f}", f"{w['time']:.2f}", f"{w['peak_mb']:.0f}"] if "failed" not in w else
-                    ["GTSAM WNOA (tuned, in-process call, unlimited stack)", large["n"], "failed", w["failed"], "",
-                     ""])  # fmt: skip
-        print(table(["method", "poses", "APE cm", "APE deg", "time s", "peak MB"], [
-            ["input", large["n"], f"{100 * large['in'][0]:.3f}", f"{large['in'][1]:.3f}", "", ""], wnoa_row,
-            ["posegraph smooth (command line, files)", large["n"], f"{100 * large['cli']['ape'][0]:.3f}",
-             f"{large['cli']['ape'][1]:.3f}", f"{large['cli']['time']:.2f}", f"{large['cli']['peak_mb']:.0f}"],
-        ]))  # fmt: skip
+        wnoa_row = (
+            [
+                "GTSAM WNOA (tuned, in-process call, unlimited stack)",
+                large["n"],
+                f"{100 * w['ape_trans']:.3f}",
+                f"{w['ape_rot']:.3f}",
+                f"{w['time']:.2f}",
+                f"{w['peak_mb']:.0f}",
+            ]
+            if "failed" not in w
+            else ["GTSAM WNOA (tuned, in-process call, unlimited stack)", large["n"], "failed", w["failed"], "", ""]
+        )
+        print(
+            table(
+                ["method", "poses", "APE cm", "APE deg", "time s", "peak MB"],
+                [
+                    ["input", large["n"], f"{100 * large['in'][0]:.3f}", f"{large['in'][1]:.3f}", "", ""],
+                    wnoa_row,
+                    [
+                        "posegraph smooth (command line, files)",
+                        large["n"],
+                        f"{100 * large['cli']['ape'][0]:.3f}",
+                        f"{large['cli']['ape'][1]:.3f}",
+                        f"{large['cli']['time']:.2f}",
+                        f"{large['cli']['peak_mb']:.0f}",
+                    ],
+                ],
+            )
+        )
 
     print("\nSummary:")
-    print(f"- posegraph smooth has lower translation AND rotation APE than the tuned GTSAM WNOA baseline on "
-          f"{wins} of {len(cases)} trajectories, and takes no more time on {faster} of {len(cases)}.")
+    print(
+        f"- posegraph smooth has lower translation AND rotation APE than the tuned GTSAM WNOA baseline on "
+        f"{wins} of {len(cases)} trajectories, and takes no more time on {faster} of {len(cases)}."
+    )
     print(f"- clean trajectories within the noise floor: {clean_ok} of {len(clean_rows)}.")
     if large:
         ok = large["cli"]["time"] < 60 and large["cli"]["peak_mb"] < 2048
-        print(f"- 100,000 poses: {large['cli']['time']:.1f} s and {large['cli']['peak_mb']:.0f} MB peak on the command "
-              f"line ({'within' if ok else 'OUTSIDE'} 60 s and 2 GiB).")
+        print(
+            f"- 100,000 poses: {large['cli']['time']:.1f} s and {large['cli']['peak_mb']:.0f} MB peak on the command "
+            f"line ({'within' if ok else 'OUTSIDE'} 60 s and 2 GiB)."
+        )
     return 0
 
 
@@ -299,16 +379,21 @@ def clean_case(motion: str, rate: int, decimals: int | None) -> dict:
         from posegraph.lie import rotations as rot
 
         q = rot.matrix_to_quaternion(truth[:, :3, :3])
-        text = "".join(f"{a:.6f} " + " ".join(f"{v:.{decimals}f}" for v in row) + "\n"
-                       for a, row in zip(t, np.concatenate([truth[:, :3, 3], q], axis=1)))  # fmt: skip
+        text = "".join(
+            f"{a:.6f} " + " ".join(f"{v:.{decimals}f}" for v in row) + "\n"
+            for a, row in zip(t, np.concatenate([truth[:, :3, 3], q], axis=1))
+        )
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             traj = parse_trajectory(text, "tum")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         r = smooth(traj)
-    return {"in": ape(traj.poses, truth), "out": ape(r.trajectory.poses, truth),
-            "floor": (r.noise.sigma_trans, float(np.degrees(r.noise.sigma_rot)))}  # fmt: skip
+    return {
+        "in": ape(traj.poses, truth),
+        "out": ape(r.trajectory.poses, truth),
+        "floor": (r.noise.sigma_trans, float(np.degrees(r.noise.sigma_rot))),
+    }
 
 
 def large_case() -> dict:
@@ -329,8 +414,12 @@ def large_case() -> dict:
         if proc.returncode != 0:
             raise RuntimeError(proc.stderr)
         out = read_trajectory(dst)
-    return {"n": t.size, "in": ape(z, truth), "wnoa": wnoa_res,
-            "cli": {"time": wall, "peak_mb": peak, "ape": ape(out.poses, truth)}}  # fmt: skip
+    return {
+        "n": t.size,
+        "in": ape(z, truth),
+        "wnoa": wnoa_res,
+        "cli": {"time": wall, "peak_mb": peak, "ape": ape(out.poses, truth)},
+    }
 
 
 if __name__ == "__main__":

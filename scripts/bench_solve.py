@@ -114,8 +114,10 @@ def main() -> None:
     info = {n: datasets.info(n) for n in names}
 
     print("1. defaults: posegraph.solve(graph), auto initialisation")
-    print(f"{'dataset':<15} {'dim':>3} {'init':<8} {'final cost':>16} {'reference':>14} {'rel diff':>10} {'ok':>3} "
-          f"{'iters':>5} {'time s':>7} {'peak MiB':>9}")  # fmt: skip
+    print(
+        f"{'dataset':<15} {'dim':>3} {'init':<8} {'final cost':>16} {'reference':>14} {'rel diff':>10} {'ok':>3} "
+        f"{'iters':>5} {'time s':>7} {'peak MiB':>9}"
+    )
     all_ok = True
     for n in names:
         r = run({"dataset": n, "kind": "default"}, args.repeat)
@@ -123,17 +125,25 @@ def main() -> None:
         rel = (r["cost"] - ref) / ref
         ok = rel <= 1e-6
         all_ok &= ok
-        print(f"{n:<15} {info[n].dim:>3} {r['init']:<8} {r['cost']:16.9f} {ref:14.9g} {rel:10.1e} {'yes' if ok else 'NO':>3} "
-              f"{r['iterations']:>5} {r['time']:7.2f} {r['peak_mib']:9.0f}")  # fmt: skip
+        print(
+            f"{n:<15} {info[n].dim:>3} {r['init']:<8} {r['cost']:16.9f} {ref:14.9g} {rel:10.1e} {'yes' if ok else 'NO':>3} "
+            f"{r['iterations']:>5} {r['time']:7.2f} {r['peak_mib']:9.0f}"
+        )
     print(f"every dataset at its reference cost (1e-6): {'yes' if all_ok else 'NO'}\n")
 
     three_d = [n for n in names if info[n].dim == 3]
     backends = ["posegraph", "gtsam"] + ([] if args.skip_custom else ["gtsam-custom"])
     print("2. 3D, the same chordal start and tolerances: backends side by side (times exclude the start)")
-    print(f"{'dataset':<15} " + " ".join(f"{b + ' cost':>22} {'s':>7}" for b in backends) + f" {'doc/gtsam':>9} {'|dcost|':>8}")
+    print(
+        f"{'dataset':<15} "
+        + " ".join(f"{b + ' cost':>22} {'s':>7}" for b in backends)
+        + f" {'doc/gtsam':>9} {'|dcost|':>8}"
+    )
     for n in three_d:
-        res = {b: run({"dataset": n, "kind": "backend", "backend": b}, args.repeat if b != "gtsam-custom" else 1)
-               for b in backends}  # fmt: skip
+        res = {
+            b: run({"dataset": n, "kind": "backend", "backend": b}, args.repeat if b != "gtsam-custom" else 1)
+            for b in backends
+        }
         ratio = res["posegraph"]["time"] / res["gtsam"]["time"]
         dcost = abs(res["posegraph"]["cost"] - res["gtsam"]["cost"]) / res["gtsam"]["cost"]
         cells = " ".join(f"{res[b]['cost']:22.12f} {res[b]['time']:7.2f}" for b in backends)
@@ -144,7 +154,9 @@ def main() -> None:
         ours = run({"dataset": "torus3D", "kind": "default"}, args.repeat)
         direct = run({"dataset": "torus3D", "kind": "gtsam-direct-file"}, 1)
         print("3. torus3D: posegraph default (auto) against GTSAM's LM (default parameters) from the file's guess")
-        print(f"   posegraph: cost {ours['cost']:.7f} in {ours['time']:.2f} s ({ours['init']} start, {ours['iterations']} iterations)")
+        print(
+            f"   posegraph: cost {ours['cost']:.7f} in {ours['time']:.2f} s ({ours['init']} start, {ours['iterations']} iterations)"
+        )
         print(f"   GTSAM LM:  cost {direct['cost']:.7f} in {direct['time']:.2f} s ({direct['iterations']} iterations)")
         print(f"   time ratio {ours['time'] / direct['time']:.3f} (target <= 0.2)\n")
 
@@ -152,8 +164,10 @@ def main() -> None:
     for n in [x for x in ("sphere2500", "parking-garage", "city10000") if x in names]:
         ours = run({"dataset": n, "kind": "overhead-ours"}, args.repeat)
         direct = run({"dataset": n, "kind": "overhead-direct"}, args.repeat)
-        print(f"   {n:<12} posegraph {ours['time']:6.2f} s, direct {direct['time']:6.2f} s: "
-              f"overhead {100 * (ours['time'] / direct['time'] - 1):+.1f}% (target < 5%)")  # fmt: skip
+        print(
+            f"   {n:<12} posegraph {ours['time']:6.2f} s, direct {direct['time']:6.2f} s: "
+            f"overhead {100 * (ours['time'] / direct['time'] - 1):+.1f}% (target < 5%)"
+        )
 
 
 if __name__ == "__main__":

@@ -12,11 +12,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import quiet
 
 from posegraph.errors import InputError, InputWarning
 from posegraph.graph import PoseGraph
 from posegraph.io import datasets
+
+from helpers import quiet
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED_README = ROOT.parent / "shared" / "datasets" / "README.md"

@@ -7,16 +7,6 @@ from __future__ import annotations
 import gtsam
 import numpy as np
 import pytest
-from helpers import (
-    JAC_TOL,
-    adapter_jacobians,
-    check_adapter,
-    gtsam_values,
-    numerical_factor_jacobians,
-    numerical_gtsam_jacobian,
-    random_poses,
-    twists,
-)
 
 from factors import (
     BetweenFactors,
@@ -29,6 +19,17 @@ from factors import (
 )
 from posegraph.bridge import custom_factors, robust_estimator
 from posegraph.lie import charts, se3
+
+from helpers import (
+    JAC_TOL,
+    adapter_jacobians,
+    check_adapter,
+    gtsam_values,
+    numerical_factor_jacobians,
+    numerical_gtsam_jacobian,
+    random_poses,
+    twists,
+)
 
 RELATIVE_ANGLES = [0.0, 1e-9, 1e-4, 0.5, 2.0, 3.0, np.pi - 1e-4]
 

@@ -8,12 +8,13 @@ import gtsam
 import numpy as np
 import pytest
 from gtsam.utils.numerical_derivative import numericalDerivative21, numericalDerivative22
-from helpers import gtsam_poses, gtsam_values
 
 from factors import BetweenFactors, InterpolationFactors
 from posegraph.bridge import custom_factors
 from posegraph.graph.synthetic import SHAPES, make_graph
 from posegraph.lie import charts, se3
+
+from helpers import gtsam_poses, gtsam_values
 
 
 def lm(graph: gtsam.NonlinearFactorGraph, initial: gtsam.Values) -> gtsam.Values:

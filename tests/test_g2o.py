@@ -12,7 +12,6 @@ from pathlib import Path
 import gtsam
 import numpy as np
 import pytest
-from helpers import quiet
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -22,6 +21,8 @@ from posegraph.graph import PoseGraph
 from posegraph.io import datasets, format_g2o, parse_g2o, read_g2o, write_g2o
 from posegraph.lie import rotations as rot
 from posegraph.lie import se3
+
+from helpers import quiet
 
 GTSAM_DATA = datasets.gtsam_data_dir()
 ARRAYS = ("ids", "poses", "edge_i", "edge_j", "measured", "information")

@@ -7,7 +7,6 @@ from __future__ import annotations
 import gtsam
 import numpy as np
 import pytest
-from helpers import JAC_TOL, check_adapter, gtsam_poses, gtsam_values, numerical_factor_jacobians, twists, unit
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -17,6 +16,8 @@ from posegraph.bridge import custom_factors
 from posegraph.lie import se3
 from posegraph.optimizer.lm import LevenbergMarquardt
 from posegraph.optimizer.params import LMParams
+
+from helpers import JAC_TOL, check_adapter, gtsam_poses, gtsam_values, numerical_factor_jacobians, twists, unit
 
 
 def case(rng, m, angle, dt_range=(0.01, 1.0)):

@@ -55,7 +55,11 @@ def test_extra_factor_sets_are_optimised_beside_the_edges(sphere) -> None:
 def test_gauge_can_be_left_to_absolute_factors(sphere) -> None:
     """With priors on every pose and no gauge vertex, the first pose moves too."""
     truth = make_graph("sphere", 60, seed=3).truth
-    priors = PriorFactors(i=np.arange(sphere.num_vertices), measured=truth, sqrt_information=np.broadcast_to(np.eye(6), (sphere.num_vertices, 6, 6)))
+    priors = PriorFactors(
+        i=np.arange(sphere.num_vertices),
+        measured=truth,
+        sqrt_information=np.broadcast_to(np.eye(6), (sphere.num_vertices, 6, 6)),
+    )
     result = posegraph.solve(sphere, factors=[priors], gauge=[], init="file", params=TIGHT)
     assert not np.allclose(result.poses[0], sphere.poses[0])
     held = posegraph.solve(sphere, factors=[priors], init="file", params=TIGHT)

@@ -18,8 +18,16 @@ def snippets() -> list[tuple[str, str | None]]:
 
 def test_the_readme_has_the_library_snippets() -> None:
     code = "\n".join(c for c, _ in snippets())
-    for call in ("posegraph.load(", "posegraph.solve(", "factors=[", "posegraph.write_g2o(", "posegraph.smooth(",
-                 "posegraph.evaluate(", "posegraph.read_trajectory(", "posegraph.write_trajectory("):
+    for call in (
+        "posegraph.load(",
+        "posegraph.solve(",
+        "factors=[",
+        "posegraph.write_g2o(",
+        "posegraph.smooth(",
+        "posegraph.evaluate(",
+        "posegraph.read_trajectory(",
+        "posegraph.write_trajectory(",
+    ):
         assert call in code, call
 
 

@@ -8,7 +8,6 @@ import warnings
 
 import numpy as np
 import pytest
-from helpers import quiet
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -25,6 +24,8 @@ from posegraph.smoothing import (
 )
 from posegraph.smoothing import noise as nz
 from posegraph.trajectory.motions import add_noise, car, handheld
+
+from helpers import quiet
 
 
 def ape(est, gt):

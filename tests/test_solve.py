@@ -8,7 +8,6 @@ from itertools import pairwise
 
 import numpy as np
 import pytest
-from helpers import gtsam_poses, gtsam_values
 
 from factors import Cauchy, Huber
 from posegraph.bridge import custom_factors
@@ -16,6 +15,8 @@ from posegraph.graph import PoseGraph
 from posegraph.graph.synthetic import make_graph
 from posegraph.lie import se3
 from posegraph.optimizer import BACKENDS, INITS, LMParams, graph_cost, solve
+
+from helpers import gtsam_poses, gtsam_values
 
 TIGHT = LMParams(relative_tol=1e-12, absolute_tol=1e-14)
 

@@ -8,7 +8,6 @@ import warnings
 
 import numpy as np
 import pytest
-from helpers import quiet
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -24,6 +23,8 @@ from posegraph.io.trajectory import (
     write_trajectory,
 )
 from posegraph.lie import se3
+
+from helpers import quiet
 
 
 def random_poses(rng, n, scale=50.0):

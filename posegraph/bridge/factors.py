@@ -10,27 +10,25 @@ pose twice (interpolated-between factors sharing a state), the blocks add.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import gtsam
 import numpy as np
 
-from posegraph.lie.charts import left_to_gtsam_jacobian
-
 from factors.base import FactorSet
 from factors.loss import Cauchy, Huber, RobustLoss
-
+from posegraph.lie.charts import left_to_gtsam_jacobian
 
 __all__ = ["robust_estimator", "noise_model", "custom_factors"]
 
 
-def robust_estimator(loss: RobustLoss) -> "gtsam.noiseModel.mEstimator.Base":
+def robust_estimator(loss: RobustLoss) -> gtsam.noiseModel.mEstimator.Base:
     """GTSAM's m-estimator for a ``factors.loss`` robust loss (same loss, same weight)."""
     kinds = {Huber: gtsam.noiseModel.mEstimator.Huber, Cauchy: gtsam.noiseModel.mEstimator.Cauchy}
     return kinds[type(loss)].Create(loss.k)
 
 
-def noise_model(sqrt_information: np.ndarray, loss=None) -> "gtsam.noiseModel.Base":
+def noise_model(sqrt_information: np.ndarray, loss=None) -> gtsam.noiseModel.Base:
     """GTSAM noise model with R = sqrt_information (6, 6), robust if ``loss`` is given."""
     model = gtsam.noiseModel.Gaussian.SqrtInformation(np.ascontiguousarray(sqrt_information))
     return model if loss is None else gtsam.noiseModel.Robust.Create(robust_estimator(loss), model)

@@ -21,6 +21,7 @@ from .factors import robust_estimator
 
 __all__ = ["to_gtsam", "to_values", "from_values", "gtsam_information", "gtsam_cost"]
 
+
 def gtsam_information(graph: PoseGraph) -> np.ndarray:
     """(m, k, k) information matrices in GTSAM's tangent order."""
     if graph.dim == 3:
@@ -52,7 +53,7 @@ def from_values(graph: PoseGraph, values: gtsam.Values) -> np.ndarray:
     return np.stack([at(key).matrix() for key in keys]) if keys else np.zeros_like(graph.poses)
 
 
-def _noise(information: np.ndarray, estimator) -> "gtsam.noiseModel.Base":
+def _noise(information: np.ndarray, estimator) -> gtsam.noiseModel.Base:
     model = gtsam.noiseModel.Gaussian.Information(information)
     return model if estimator is None else gtsam.noiseModel.Robust.Create(estimator, model)
 

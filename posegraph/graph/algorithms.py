@@ -41,8 +41,9 @@ def connected_components(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
     return np.unique(labels, return_inverse=True)[1].astype(np.intp)
 
 
-def compose_from_edges(known: np.ndarray, n: int, edge_i: np.ndarray, edge_j: np.ndarray,
-                       measured: np.ndarray) -> np.ndarray:
+def compose_from_edges(
+    known: np.ndarray, n: int, edge_i: np.ndarray, edge_j: np.ndarray, measured: np.ndarray
+) -> np.ndarray:
     """Poses (n, d+1, d+1): the first ``len(known)`` given, the others composed along a spanning tree.
 
     The tree is the minimum spanning tree with the edges weighted by their

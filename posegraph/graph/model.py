@@ -86,7 +86,7 @@ class PoseGraph:
     def tangent_dim(self) -> int:
         return 6 if self.dim == 3 else 3
 
-    def with_poses(self, poses: np.ndarray) -> "PoseGraph":
+    def with_poses(self, poses: np.ndarray) -> PoseGraph:
         """The same graph with other vertex poses (same shape)."""
         poses = np.asarray(poses, dtype=float)
         if poses.shape != self.poses.shape:

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import PoseGraph
 from ..lie import se3
+from .model import PoseGraph
 
 __all__ = ["SHAPES", "SyntheticGraph", "compose_chain", "make_graph"]
 

@@ -12,7 +12,7 @@ import json
 import math
 import os
 import tempfile
-from typing import Iterator
+from collections.abc import Iterator
 
 __all__ = ["atomic_path", "write_bytes", "json_bytes", "write_json", "atomic_outputs", "check_writable"]
 

@@ -63,37 +63,78 @@ def _bundled(name, dim, vertices, edges, cost, sha, note=""):
 DATASETS: dict[str, Dataset] = {
     d.name: d
     for d in (
-        _bundled("tinyGrid3D", 3, 9, 11, 9.31390953,
-                 "c341eb0d09f7556b337be5a62b9354384885333a25fa718fd699fafb19620493"),
-        _bundled("smallGrid3D", 3, 125, 297, 517.925335,
-                 "9ea56c2ad1ebcc322560eb2f8d83cb3a60f99e2e2acc35e097b1162cdbafd649"),
-        _bundled("parking-garage", 3, 1661, 6275, 0.634192401,
-                 "3ac0a31bfb601d7455d451e2546655cb5dececf51a7823f57c8a7e0fe1ca6527",
-                 "very small residuals at the optimum"),
-        _bundled("sphere2500", 3, 2500, 4949, 675.700963,
-                 "104ab57593394f24351d9f692f3b923f8b98fff1eb638c64356cf5049e06cf3c",
-                 "anisotropic rotation information"),
-        _bundled("torus3D", 3, 5000, 9048, 12117.6369,
-                 "1ef8831023b372188d33ca63ce0da079d51df89364df71f2bce1c5c7c69ed5ec",
-                 "from its odometry guess plain LM stops in a local minimum (29953.80)"),
-        _bundled("intel", 2, 1728, 2512, 22.5021165,
-                 "3e0724c048e0ba524be9dd268a8b78e19a2497043143584cbb61310638b15c4b"),
-        _bundled("CSAIL", 2, 1045, 1172, 20.2754417,
-                 "66d99ac857a9849d814d214a9ebd0d4876d5d40f0a37be9330c1ff6e6e9daaa6",
-                 "no VERTEX lines: initial poses composed from the edges"),
-        _bundled("manhattan", 2, 3500, 5453, 1774.52054,
-                 "6ae8d30971720c1af24a00c4b2dd5c5ddafbbbe488bfc771145c47decbffb248",
-                 "no VERTEX lines: initial poses composed from the edges"),
-        _bundled("MIT", 2, 808, 827, 385.122372,
-                 "e5922be0d0689c7a5bc04c58adf3a8e697e240bdd7691cc4218470eaf92956eb"),
-        _bundled("city10000", 2, 10000, 20687, 255.993725,
-                 "df5988994339e990be198a36e7f640e31a5a1b26df3ed400363fafc49d5ca630"),
+        _bundled(
+            "tinyGrid3D", 3, 9, 11, 9.31390953, "c341eb0d09f7556b337be5a62b9354384885333a25fa718fd699fafb19620493"
+        ),
+        _bundled(
+            "smallGrid3D", 3, 125, 297, 517.925335, "9ea56c2ad1ebcc322560eb2f8d83cb3a60f99e2e2acc35e097b1162cdbafd649"
+        ),
+        _bundled(
+            "parking-garage",
+            3,
+            1661,
+            6275,
+            0.634192401,
+            "3ac0a31bfb601d7455d451e2546655cb5dececf51a7823f57c8a7e0fe1ca6527",
+            "very small residuals at the optimum",
+        ),
+        _bundled(
+            "sphere2500",
+            3,
+            2500,
+            4949,
+            675.700963,
+            "104ab57593394f24351d9f692f3b923f8b98fff1eb638c64356cf5049e06cf3c",
+            "anisotropic rotation information",
+        ),
+        _bundled(
+            "torus3D",
+            3,
+            5000,
+            9048,
+            12117.6369,
+            "1ef8831023b372188d33ca63ce0da079d51df89364df71f2bce1c5c7c69ed5ec",
+            "from its odometry guess plain LM stops in a local minimum (29953.80)",
+        ),
+        _bundled(
+            "intel", 2, 1728, 2512, 22.5021165, "3e0724c048e0ba524be9dd268a8b78e19a2497043143584cbb61310638b15c4b"
+        ),
+        _bundled(
+            "CSAIL",
+            2,
+            1045,
+            1172,
+            20.2754417,
+            "66d99ac857a9849d814d214a9ebd0d4876d5d40f0a37be9330c1ff6e6e9daaa6",
+            "no VERTEX lines: initial poses composed from the edges",
+        ),
+        _bundled(
+            "manhattan",
+            2,
+            3500,
+            5453,
+            1774.52054,
+            "6ae8d30971720c1af24a00c4b2dd5c5ddafbbbe488bfc771145c47decbffb248",
+            "no VERTEX lines: initial poses composed from the edges",
+        ),
+        _bundled("MIT", 2, 808, 827, 385.122372, "e5922be0d0689c7a5bc04c58adf3a8e697e240bdd7691cc4218470eaf92956eb"),
+        _bundled(
+            "city10000", 2, 10000, 20687, 255.993725, "df5988994339e990be198a36e7f640e31a5a1b26df3ed400363fafc49d5ca630"
+        ),
     )
 }
 
 _GTSAM_EXTENSIONS = ("", ".g2o", ".txt", ".graph")
-_POSE_TAGS = {"VERTEX_SE3:QUAT": 3, "EDGE_SE3:QUAT": 3, "VERTEX3": 3, "EDGE3": 3,
-              "VERTEX_SE2": 2, "EDGE_SE2": 2, "VERTEX2": 2, "EDGE2": 2}
+_POSE_TAGS = {
+    "VERTEX_SE3:QUAT": 3,
+    "EDGE_SE3:QUAT": 3,
+    "VERTEX3": 3,
+    "EDGE3": 3,
+    "VERTEX_SE2": 2,
+    "EDGE_SE2": 2,
+    "VERTEX2": 2,
+    "EDGE2": 2,
+}
 
 
 def data_dir() -> Path:
@@ -137,13 +178,17 @@ def resolve(name_or_path: str | os.PathLike) -> Path:
         if bundled.is_file():
             return bundled
         raise InputError(text, None, f"bundled dataset file {bundled} is missing (broken install?)")
-    gtsam_name = text[len("gtsam:"):] if text.startswith("gtsam:") else text
+    gtsam_name = text[len("gtsam:") :] if text.startswith("gtsam:") else text
     found = _gtsam_file(gtsam_name)
     if found is not None:
         return found
     names = ", ".join(DATASETS)
-    raise InputError(text, None, f"no such file or dataset; bundled: {names}; "
-                                 "GTSAM examples as gtsam:NAME (see posegraph.io.datasets.list_datasets)")
+    raise InputError(
+        text,
+        None,
+        f"no such file or dataset; bundled: {names}; "
+        "GTSAM examples as gtsam:NAME (see posegraph.io.datasets.list_datasets)",
+    )
 
 
 def info(name: str) -> Dataset:
@@ -181,8 +226,9 @@ def _gtsam_datasets() -> list[Dataset]:
             continue
         dim = _sniff_dim(path)
         if dim is not None:
-            out.append(Dataset(f"gtsam:{path.stem}", path.name, dim, None, None, None,
-                               "GTSAM wheel example data (gtsam/Data)"))
+            out.append(
+                Dataset(f"gtsam:{path.stem}", path.name, dim, None, None, None, "GTSAM wheel example data (gtsam/Data)")
+            )
     return out
 
 

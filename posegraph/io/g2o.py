@@ -82,7 +82,6 @@ import re
 import warnings
 from collections import Counter
 from dataclasses import dataclass
-from typing import Union
 
 import numpy as np
 
@@ -204,8 +203,13 @@ def parse_g2o(text: str, *, name: str = "<string>", missing: str = "auto") -> Po
     if unknown.size and (missing == "error" or (missing == "auto" and vid.size)):
         first = int(unknown[0])
         bad = ei_id[first] if edge_i[first] < 0 else ej_id[first]
-        problems.append((e_k[first], f"edge refers to vertex {bad}, which has no VERTEX line "
-                                     "(read with missing='compose' to compose its pose from the edges)"))
+        problems.append(
+            (
+                e_k[first],
+                f"edge refers to vertex {bad}, which has no VERTEX line "
+                "(read with missing='compose' to compose its pose from the edges)",
+            )
+        )
     elif unknown.size:
         all_ids = _with_missing_ids(vid, ei_id, ej_id)
     fixed = _parse_fix(fix_k, plines, all_ids, problems)
@@ -220,7 +224,9 @@ def parse_g2o(text: str, *, name: str = "<string>", missing: str = "auto") -> Po
         edge_i, edge_j, _ = _index_edges(vid, ei_id, ej_id)
         new_tag = np.full(vid.size - n_read, DEFAULT_VERTEX[dim])
         # composed poses are rounded through the file's parameters, so that they read back bit-exact
-        new_params = poses_to_params(new_tag, compose_from_edges(poses, vid.size, edge_i, edge_j, measured)[n_read:], dim)
+        new_params = poses_to_params(
+            new_tag, compose_from_edges(poses, vid.size, edge_i, edge_j, measured)[n_read:], dim
+        )
         poses = np.concatenate([poses, params_to_poses(new_tag, new_params, dim)[0]])
         composed = tuple(range(n_read, vid.size))
         notes.append(_composed_note(vid[n_read:], dim, n_read))
@@ -233,8 +239,10 @@ def parse_g2o(text: str, *, name: str = "<string>", missing: str = "auto") -> Po
         notes.append(_components_note(labels, vid, fixed))
     if others:
         first = min(k for k in extra_k if plines[k].split(None, 1)[0] in others)
-        notes.append(f"kept {sum(others.values())} lines with tags this toolkit does not optimise "
-                     f"({_tag_list(others)}; first at line {first + 1}); they are written back verbatim")
+        notes.append(
+            f"kept {sum(others.values())} lines with tags this toolkit does not optimise "
+            f"({_tag_list(others)}; first at line {first + 1}); they are written back verbatim"
+        )
     for note in notes:
         warn(f"{name}: {note}", stacklevel=3)
     return PoseGraph(
@@ -305,9 +313,12 @@ def _dimension(name: str, groups: dict[str, list[int]], present: list[str]) -> i
     other = [t for t in present if TAGS[t].dim != dim]
     if other:
         t = min(other, key=lambda t: groups[t][0])
-        raise InputError(name, groups[t][0] + 1,
-                         f"{t} is a {TAGS[t].dim}D tag but line {groups[first][0] + 1} ({first}) is {dim}D; "
-                         "a file holds either a 2D or a 3D graph")
+        raise InputError(
+            name,
+            groups[t][0] + 1,
+            f"{t} is a {TAGS[t].dim}D tag but line {groups[first][0] + 1} ({first}) is {dim}D; "
+            "a file holds either a 2D or a 3D graph",
+        )
     return dim
 
 
@@ -338,8 +349,12 @@ def _parse_group(name: str, tag: Tag, ks: list[int], plines: list[str]) -> np.nd
             arr = np.loadtxt(rows, dtype=float, comments=None, ndmin=2)
     except ValueError:
         pass
-    if (arr is None or arr.shape != (len(ks), tag.nfields) or not np.isfinite(arr).all()
-            or not _ids_ok(arr[:, : tag.ids])):
+    if (
+        arr is None
+        or arr.shape != (len(ks), tag.nfields)
+        or not np.isfinite(arr).all()
+        or not _ids_ok(arr[:, : tag.ids])
+    ):
         arr = _parse_slow(name, tag, ks, rows)
     return arr
 
@@ -350,8 +365,11 @@ def _parse_slow(name: str, tag: Tag, ks: list[int], rows: list[str]) -> np.ndarr
     for r, (k, row) in enumerate(zip(ks, rows)):
         toks = row.split()
         if len(toks) != tag.nfields:
-            raise InputError(name, k + 1, f"{tag.name} needs {tag.nfields} fields after the tag "
-                                          f"({tag.describe()}), found {len(toks)}")
+            raise InputError(
+                name,
+                k + 1,
+                f"{tag.name} needs {tag.nfields} fields after the tag ({tag.describe()}), found {len(toks)}",
+            )
         for c, tok in enumerate(toks):
             if not _NUMBER.match(tok):
                 raise InputError(name, k + 1, f"{tag.name} field {c + 1} ({_show(tok)}) is not a number")
@@ -362,8 +380,11 @@ def _parse_slow(name: str, tag: Tag, ks: list[int], rows: list[str]) -> np.ndarr
         for c in range(tag.ids):
             v = vals[c]
             if not (0 <= v < 2.0**53 and v == math.floor(v)):
-                raise InputError(name, k + 1, f"{tag.name} field {c + 1} ({_show(toks[c])}) "
-                                              "is not a vertex id (a non-negative integer)")
+                raise InputError(
+                    name,
+                    k + 1,
+                    f"{tag.name} field {c + 1} ({_show(toks[c])}) is not a vertex id (a non-negative integer)",
+                )
         out[r] = vals
     return out
 
@@ -389,7 +410,7 @@ def _stack(groups, parsed, tags, dim, vertex):
         if arr.shape[1] != width:  # rpy tags: one column fewer than a quaternion
             full = np.full((arr.shape[0], width), np.nan)
             full[:, : ids + spec.npose] = arr[:, : ids + spec.npose]
-            full[:, ids + _POSE_WIDTH[dim]:] = arr[:, ids + spec.npose:]
+            full[:, ids + _POSE_WIDTH[dim] :] = arr[:, ids + spec.npose :]
             arr = full
         ks.append(np.asarray(groups[t], dtype=np.intp))
         names.append(np.full(arr.shape[0], t, dtype="<U15"))
@@ -472,13 +493,20 @@ def _check_quaternions(v_k, v_norm, e_k, e_norm, problems, notes) -> None:
     bad = np.nonzero(~(dev <= QUAT_MAX))[0]
     if bad.size:
         b = bad[np.argmin(ks[bad])]
-        problems.append((ks[b], f"quaternion norm {np.concatenate([v_norm, e_norm])[b]:.6g} is far from 1 "
-                                f"(more than {QUAT_MAX:g} off): not a rotation"))
+        problems.append(
+            (
+                ks[b],
+                f"quaternion norm {np.concatenate([v_norm, e_norm])[b]:.6g} is far from 1 "
+                f"(more than {QUAT_MAX:g} off): not a rotation",
+            )
+        )
         return
     off = np.nonzero(dev > QUAT_SILENT)[0]
     if off.size:
-        notes.append(f"{off.size} quaternions were off unit norm by more than {QUAT_SILENT:g} "
-                     f"(up to {dev[off].max():.3g}, first at line {ks[off].min() + 1}); normalised, as GTSAM does")
+        notes.append(
+            f"{off.size} quaternions were off unit norm by more than {QUAT_SILENT:g} "
+            f"(up to {dev[off].max():.3g}, first at line {ks[off].min() + 1}); normalised, as GTSAM does"
+        )
 
 
 def _check_information(e_k, e_tag, upper, information, problems) -> None:
@@ -497,8 +525,10 @@ def _check_information(e_k, e_tag, upper, information, problems) -> None:
             reason = f"information matrix is not symmetric positive definite (smallest eigenvalue {low:.3g})"
             u = upper[r]
             if information.shape[-1] == 3 and u[0] and u[2] and u[3] and not (u[1] or u[4] or u[5]):
-                reason += ("; the numbers look like TORO's order (xx xy yy tt xt yt), but this tag is read "
-                           "in g2o's order (xx xy xt yy yt tt), as gtsam.readG2o reads it")
+                reason += (
+                    "; the numbers look like TORO's order (xx xy yy tt xt yt), but this tag is read "
+                    "in g2o's order (xx xy xt yy yt tt), as gtsam.readG2o reads it"
+                )
             problems.append((e_k[r], f"{e_tag[r]}: {reason}"))
             return
 
@@ -563,10 +593,11 @@ def _parse_fix(fix_k: list[int], plines: list[str], vid: np.ndarray, problems) -
 
 def _composed_note(new_ids: np.ndarray, dim: int, n_read: int) -> str:
     shown = ", ".join(str(v) for v in new_ids[:5].tolist()) + (", ..." if new_ids.size > 5 else "")
-    origin = ("from the given vertices" if n_read else
-              "from the first vertex at the identity")
-    return (f"{new_ids.size} vertices have no VERTEX line (ids {shown}); their initial poses were composed "
-            f"from the edges along a spanning tree (the earliest edge reaching each vertex), {origin}")
+    origin = "from the given vertices" if n_read else "from the first vertex at the identity"
+    return (
+        f"{new_ids.size} vertices have no VERTEX line (ids {shown}); their initial poses were composed "
+        f"from the edges along a spanning tree (the earliest edge reaching each vertex), {origin}"
+    )
 
 
 def _components_note(labels: np.ndarray, vid: np.ndarray, fixed: tuple[int, ...]) -> str:
@@ -574,9 +605,11 @@ def _components_note(labels: np.ndarray, vid: np.ndarray, fixed: tuple[int, ...]
     first = np.unique(labels, return_index=True)[1]
     shown = ", ".join(f"{c} pose{'s' if c > 1 else ''} from id {vid[f]}" for c, f in zip(count[:5].tolist(), first[:5]))
     more = ", ..." if count.size > 5 else ""
-    return (f"the graph is disconnected: {count.size} components ({shown}{more}); "
-            "gauge: one pose per component is held fixed (PoseGraph.gauge_vertices: its FIX vertex, "
-            "else its first vertex)")
+    return (
+        f"the graph is disconnected: {count.size} components ({shown}{more}); "
+        "gauge: one pose per component is held fixed (PoseGraph.gauge_vertices: its FIX vertex, "
+        "else its first vertex)"
+    )
 
 
 # ------------------------------------------------------------------ writing ---
@@ -587,8 +620,11 @@ def format_g2o(graph: PoseGraph) -> str:
     derived from the arrays, every float as ``repr``; extra lines verbatim, in file order."""
     dim = graph.dim
     n, m = graph.num_vertices, graph.num_edges
-    for what, arr, ids in (("pose", graph.poses, graph.ids), ("measurement", graph.measured, None),
-                           ("information", graph.information, None)):
+    for what, arr, ids in (
+        ("pose", graph.poses, graph.ids),
+        ("measurement", graph.measured, None),
+        ("information", graph.information, None),
+    ):
         bad = ~np.isfinite(arr.reshape(arr.shape[0], int(np.prod(arr.shape[1:])))).all(axis=1)
         if bad.any():
             where = f"vertex id {ids[np.argmax(bad)]}" if ids is not None else f"edge {np.argmax(bad)}"
@@ -603,8 +639,12 @@ def format_g2o(graph: PoseGraph) -> str:
     for tag, vid, row in zip(vtags.tolist(), ids, vparams.tolist()):
         texts.append(f"{tag} {vid} " + " ".join(map(repr, row[: TAGS[tag].npose])))
     width = _POSE_WIDTH[dim]
-    for tag, a, b, row in zip(etags.tolist(), np.asarray(graph.ids)[graph.edge_i].tolist(),
-                              np.asarray(graph.ids)[graph.edge_j].tolist(), eparams.tolist()):
+    for tag, a, b, row in zip(
+        etags.tolist(),
+        np.asarray(graph.ids)[graph.edge_i].tolist(),
+        np.asarray(graph.ids)[graph.edge_j].tolist(),
+        eparams.tolist(),
+    ):
         spec = TAGS[tag]
         texts.append(f"{tag} {a} {b} " + " ".join(map(repr, row[: spec.npose] + row[width:])))
     extra = _extra_lines(graph)
@@ -633,7 +673,7 @@ def encode_g2o(graph: PoseGraph, compress: bool = False) -> bytes:
     return gzip.compress(data, mtime=0) if compress else data
 
 
-def write_g2o(graph: PoseGraph, path: Union[str, os.PathLike]) -> None:
+def write_g2o(graph: PoseGraph, path: str | os.PathLike) -> None:
     """Write ``graph`` to ``path`` atomically (gzip-compressed if the name ends in .gz)."""
     write_bytes(path, encode_g2o(graph, os.fspath(path).endswith(".gz")))
 
@@ -666,8 +706,9 @@ def _edge_params(graph: PoseGraph, tags: np.ndarray) -> np.ndarray:
     ninfo = 21 if dim == 3 else 6
     raw = graph.edge_params
     if raw is None or raw.shape != (graph.num_edges, width + ninfo) or graph.edge_tags is None:
-        return np.concatenate([poses_to_params(tags, graph.measured, dim),
-                               information_to_params(tags, graph.information, dim)], axis=1)
+        return np.concatenate(
+            [poses_to_params(tags, graph.measured, dim), information_to_params(tags, graph.information, dim)], axis=1
+        )
     out = np.array(raw, dtype=float)
     same = _unchanged_poses(tags, raw[:, :width], graph.measured, dim)
     if not same.all():

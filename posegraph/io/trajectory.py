@@ -48,7 +48,7 @@ import math
 import os
 import re
 import warnings
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from decimal import Decimal
 
 import numpy as np
@@ -92,7 +92,6 @@ _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?
 EUROC_HEADER = "#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z []"
 
 
-
 # ------------------------------------------------------------------ reading ---
 
 
@@ -125,8 +124,9 @@ def read_trajectory(
     times = None
     if timestamps is not None:
         if fmt in TIMED_FORMATS:
-            raise InputError(label, None, f"a {fmt.upper()} file carries its own timestamps; a timestamps file is "
-                                          "for KITTI and g2o")
+            raise InputError(
+                label, None, f"a {fmt.upper()} file carries its own timestamps; a timestamps file is for KITTI and g2o"
+            )
         times = read_timestamps(timestamps)
     return parse_trajectory(text, fmt, name=label, times=times, rate=rate, duplicates=duplicates)
 
@@ -167,8 +167,12 @@ def detect_format(name: str, text: str) -> str:
             return "tum"
         if n == 12:
             return "kitti"
-        raise InputError(name, k + 1, f"cannot tell the format: this first data line has {n} fields (TUM has 8, "
-                                      "KITTI 12, EuRoC CSV 8 or more, comma-separated); use --format")
+        raise InputError(
+            name,
+            k + 1,
+            f"cannot tell the format: this first data line has {n} fields (TUM has 8, "
+            "KITTI 12, EuRoC CSV 8 or more, comma-separated); use --format",
+        )
     raise InputError(name, None, "no poses: the file has no data lines")
 
 
@@ -209,18 +213,24 @@ def _parse_tum(name, plines, data, extra, times, rate) -> Trajectory:
     arr = _parse_numbers(name, plines, data, 8, "TUM needs 8 fields (t tx ty tz qx qy qz qw)")
     lines = np.asarray(data, dtype=np.intp) + 1
     poses, notes = _quaternion_poses(name, lines, arr[:, 1:4], arr[:, 4:8])
-    return Trajectory(arr[:, 0].copy(), poses, "tum", name, lines, None, arr[:, 1:8].copy(), None, extra,
-                      warnings=tuple(notes))
+    return Trajectory(
+        arr[:, 0].copy(), poses, "tum", name, lines, None, arr[:, 1:8].copy(), None, extra, warnings=tuple(notes)
+    )
 
 
 def _parse_euroc(name, plines, data, extra, times, rate) -> Trajectory:
     rows = [plines[k] for k in data]
     width = rows[0].count(",") + 1
     if width < _EUROC_MIN:
-        raise InputError(name, data[0] + 1, f"EuRoC needs at least {_EUROC_MIN} comma-separated fields "
-                                            f"(t_ns, px, py, pz, qw, qx, qy, qz), found {width}")
-    arr = _parse_numbers(name, plines, data, width, f"EuRoC: every line needs the {width} fields of the first",
-                         delimiter=",")
+        raise InputError(
+            name,
+            data[0] + 1,
+            f"EuRoC needs at least {_EUROC_MIN} comma-separated fields "
+            f"(t_ns, px, py, pz, qw, qx, qy, qz), found {width}",
+        )
+    arr = _parse_numbers(
+        name, plines, data, width, f"EuRoC: every line needs the {width} fields of the first", delimiter=","
+    )
     lines = np.asarray(data, dtype=np.intp) + 1
     ns = _parse_ns(name, rows, data, arr[:, 0])
     q_xyzw = arr[:, [5, 6, 7, 4]]
@@ -257,8 +267,9 @@ def _parse_kitti(name, plines, data, extra, times, rate) -> Trajectory:
     t, timed = _side_times(name, len(data), times, rate)
     if not timed:
         notes.append(f"{name}: no timestamps file: times are the pose index / {rate:g} Hz")
-    return Trajectory(t, poses, "kitti", name, lines, None, arr.copy(), None, extra, timed=timed,
-                      warnings=tuple(_warn_all(notes)))
+    return Trajectory(
+        t, poses, "kitti", name, lines, None, arr.copy(), None, extra, timed=timed, warnings=tuple(_warn_all(notes))
+    )
 
 
 def _parse_g2o(text, name, times, rate) -> Trajectory:
@@ -273,16 +284,32 @@ def _parse_g2o(text, name, times, rate) -> Trajectory:
     if graph.dim != 3:
         raise InputError(name, None, "a 2D graph: trajectories are SE(3) (VERTEX_SE3:QUAT or VERTEX3)")
     if graph.initialised_from_edges:
-        raise InputError(name, None, f"{len(graph.initialised_from_edges)} vertices have no VERTEX line: a trajectory "
-                                     "needs every pose (optimise the graph first)")
+        raise InputError(
+            name,
+            None,
+            f"{len(graph.initialised_from_edges)} vertices have no VERTEX line: a trajectory "
+            "needs every pose (optimise the graph first)",
+        )
     t, timed = _side_times(name, graph.num_vertices, times, rate)
     notes = [note for note in graph.warnings if "disconnected" not in note]
     if not timed:
         notes.append(f"{name}: no timestamps file: times are the vertex index / {rate:g} Hz")
         warn(notes[-1], stacklevel=4)
     lines = graph.vertex_lines if graph.vertex_lines is not None else np.zeros(graph.num_vertices, dtype=np.intp)
-    return Trajectory(t, graph.poses, "g2o", name, np.asarray(lines, dtype=np.intp), None, None, None, (),
-                      graph=graph, timed=timed, warnings=tuple(notes))
+    return Trajectory(
+        t,
+        graph.poses,
+        "g2o",
+        name,
+        np.asarray(lines, dtype=np.intp),
+        None,
+        None,
+        None,
+        (),
+        graph=graph,
+        timed=timed,
+        warnings=tuple(notes),
+    )
 
 
 def _side_times(name: str, n: int, times, rate: float) -> tuple[np.ndarray, bool]:
@@ -298,13 +325,17 @@ def _side_times(name: str, n: int, times, rate: float) -> tuple[np.ndarray, bool
     if bad.size:
         k = bad[0] + 1
         how = "the same as" if step[bad[0]] == 0 else "earlier than"
-        raise InputError(label, lines[k], f"timestamp {float(t[k])!r} is {how} the one before it (line {lines[k - 1]}): "
-                                          "timestamps must increase")
+        raise InputError(
+            label,
+            lines[k],
+            f"timestamp {float(t[k])!r} is {how} the one before it (line {lines[k - 1]}): timestamps must increase",
+        )
     return t.astype(float), True
 
 
-def _parse_numbers(name: str, plines: list[str], ks: list[int], width: int, what: str,
-                   delimiter: str | None = None) -> np.ndarray:
+def _parse_numbers(
+    name: str, plines: list[str], ks: list[int], width: int, what: str, delimiter: str | None = None
+) -> np.ndarray:
     """(len(ks), width) finite numbers of lines ks: one loadtxt call on the good path."""
     rows = [plines[k] for k in ks]
     arr = None
@@ -356,13 +387,19 @@ def _quaternion_poses(name: str, lines: np.ndarray, t: np.ndarray, q_xyzw: np.nd
     bad = np.nonzero(~(dev <= QUAT_MAX))[0]
     if bad.size:
         b = bad[0]
-        raise InputError(name, lines[b], f"quaternion norm {norm[b]:.6g} is far from 1 (more than {QUAT_MAX:g} off): "
-                                         "not a rotation (columns in the wrong order?)")
+        raise InputError(
+            name,
+            lines[b],
+            f"quaternion norm {norm[b]:.6g} is far from 1 (more than {QUAT_MAX:g} off): "
+            "not a rotation (columns in the wrong order?)",
+        )
     notes = []
     off = np.nonzero(dev > QUAT_WARN)[0]
     if off.size:
-        notes.append(f"{name}: {off.size} quaternions were off unit norm by more than {QUAT_WARN:g} "
-                     f"(up to {dev[off].max():.3g}, first at line {lines[off[0]]}); normalised")
+        notes.append(
+            f"{name}: {off.size} quaternions were off unit norm by more than {QUAT_WARN:g} "
+            f"(up to {dev[off].max():.3g}, first at line {lines[off[0]]}); normalised"
+        )
     return rot.homogeneous(rot.quaternion_to_matrix(q), t), _warn_all(notes)
 
 
@@ -374,7 +411,11 @@ def _project_rotations(name: str, lines: np.ndarray, c: np.ndarray) -> tuple[np.
     bad = np.nonzero(~(dev <= ROT_MAX) | ~(det > 0))[0]
     if bad.size:
         b = bad[0]
-        why = "a reflection (det < 0)" if det[b] <= 0 and dev[b] <= ROT_MAX else f"far from orthonormal ({dev[b]:.3g} off)"
+        why = (
+            "a reflection (det < 0)"
+            if det[b] <= 0 and dev[b] <= ROT_MAX
+            else f"far from orthonormal ({dev[b]:.3g} off)"
+        )
         raise InputError(name, lines[b], f"the 3x3 block is not a rotation: {why}")
     out = c.copy()
     fix = np.nonzero(dev > _EXACT)[0]
@@ -383,8 +424,10 @@ def _project_rotations(name: str, lines: np.ndarray, c: np.ndarray) -> tuple[np.
     notes = []
     off = np.nonzero(dev > ROT_WARN)[0]
     if off.size:
-        notes.append(f"{name}: {off.size} rotation matrices were off orthonormal by more than {ROT_WARN:g} "
-                     f"(up to {dev[off].max():.3g}, first at line {lines[off[0]]}); projected onto SO(3)")
+        notes.append(
+            f"{name}: {off.size} rotation matrices were off orthonormal by more than {ROT_WARN:g} "
+            f"(up to {dev[off].max():.3g}, first at line {lines[off[0]]}); projected onto SO(3)"
+        )
     return out, notes
 
 
@@ -396,16 +439,24 @@ def _check_times(traj: Trajectory, duplicates: str) -> Trajectory:
     back = np.nonzero(step < 0)[0]
     if back.size:
         k = back[0] + 1
-        raise InputError(name, traj.line_of(k), f"timestamp {_time_text(traj, k)} is earlier than the one before it "
-                                                f"({_time_text(traj, k - 1)}, {_where(traj, k - 1)}): timestamps must increase")
+        raise InputError(
+            name,
+            traj.line_of(k),
+            f"timestamp {_time_text(traj, k)} is earlier than the one before it "
+            f"({_time_text(traj, k - 1)}, {_where(traj, k - 1)}): timestamps must increase",
+        )
     same = np.nonzero(step == 0)[0]
     if not same.size:
         return traj
     k = same[0] + 1
     if duplicates == "error" or traj.graph is not None:
-        raise InputError(name, traj.line_of(k), f"duplicate timestamp {_time_text(traj, k)} (also at "
-                                                f"{_where(traj, k - 1)}); {same.size} poses share a time with the one "
-                                                "before: use --duplicates merge or drop-later")
+        raise InputError(
+            name,
+            traj.line_of(k),
+            f"duplicate timestamp {_time_text(traj, k)} (also at "
+            f"{_where(traj, k - 1)}); {same.size} poses share a time with the one "
+            "before: use --duplicates merge or drop-later",
+        )
     first = np.concatenate([[True], step != 0])
     group = np.cumsum(first) - 1
     keep = np.nonzero(first)[0]
@@ -419,14 +470,18 @@ def _check_times(traj: Trajectory, duplicates: str) -> Trajectory:
         what = "merged (poses averaged)"
     else:
         what = "dropped (the first pose of each time kept)"
-    note = (f"{name}: {same.size} poses share a timestamp with the pose before (first at {_where(traj, k)}); "
-            f"{what}")
+    note = f"{name}: {same.size} poses share a timestamp with the pose before (first at {_where(traj, k)}); {what}"
     warn(note, stacklevel=4)
     return replace(
-        traj, timestamps=t[keep], poses=poses, lines=None if traj.lines is None else traj.lines[keep],
-        stamps_ns=None if traj.stamps_ns is None else traj.stamps_ns[keep], params=params,
-        columns=None if traj.columns is None else traj.columns[keep], warnings=traj.warnings + (note,),
-    )  # fmt: skip
+        traj,
+        timestamps=t[keep],
+        poses=poses,
+        lines=None if traj.lines is None else traj.lines[keep],
+        stamps_ns=None if traj.stamps_ns is None else traj.stamps_ns[keep],
+        params=params,
+        columns=None if traj.columns is None else traj.columns[keep],
+        warnings=traj.warnings + (note,),
+    )
 
 
 def _group_means(poses: np.ndarray, group: np.ndarray, first: np.ndarray) -> np.ndarray:
@@ -555,8 +610,16 @@ def _format_g2o(traj: Trajectory) -> str:
     if graph is not None and graph.num_vertices == len(traj):
         return format_g2o(graph.with_poses(traj.poses))
     z = np.zeros(0, dtype=np.intp)
-    vertices = PoseGraph(dim=3, ids=np.arange(len(traj)), poses=traj.poses, edge_i=z, edge_j=z,
-                         measured=np.zeros((0, 4, 4)), information=np.zeros((0, 6, 6)), source=traj.source)
+    vertices = PoseGraph(
+        dim=3,
+        ids=np.arange(len(traj)),
+        poses=traj.poses,
+        edge_i=z,
+        edge_j=z,
+        measured=np.zeros((0, 4, 4)),
+        information=np.zeros((0, 6, 6)),
+        source=traj.source,
+    )
     return format_g2o(vertices)
 
 
@@ -571,8 +634,9 @@ def encode_trajectory(traj: Trajectory, format: str | None = None, gz: bool = Fa
     return gzip.compress(data, mtime=0) if gz else data
 
 
-def write_trajectory(traj: Trajectory, path: str | os.PathLike, format: str | None = None, *,
-                     timestamps: str | os.PathLike | None = None) -> None:
+def write_trajectory(
+    traj: Trajectory, path: str | os.PathLike, format: str | None = None, *, timestamps: str | os.PathLike | None = None
+) -> None:
     """Write ``traj`` to ``path`` atomically in ``format`` (default: the format read; '.gz' compresses).
 
     ``timestamps``: also write the times (seconds, one a line) there, for formats without times.

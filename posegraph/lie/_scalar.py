@@ -12,9 +12,9 @@ All functions take an array of angles ``(...)`` and return an array ``(...)``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from fractions import Fraction
 from math import factorial
-from typing import Callable
 
 import numpy as np
 

@@ -8,8 +8,8 @@ against its reference is ``||f - f_ref||_F / max(1, ||f_ref||_F)``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -28,13 +28,45 @@ __all__ = [
 ]
 
 ANGLES: tuple[float, ...] = (
-    0.0, 1e-15, 1e-12, 1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2,
-    0.1, 0.5, 1.0, 2.0, 3.0, np.pi - 1e-3, np.pi - 1e-6,
-)  # fmt: skip
+    0.0,
+    1e-15,
+    1e-12,
+    1e-9,
+    1e-8,
+    1e-7,
+    1e-6,
+    1e-5,
+    1e-4,
+    1e-3,
+    1e-2,
+    0.1,
+    0.5,
+    1.0,
+    2.0,
+    3.0,
+    np.pi - 1e-3,
+    np.pi - 1e-6,
+)
 ANGLE_LABELS: tuple[str, ...] = (
-    "0", "1e-15", "1e-12", "1e-9", "1e-8", "1e-7", "1e-6", "1e-5", "1e-4", "1e-3", "1e-2",
-    "0.1", "0.5", "1", "2", "3", "pi-1e-3", "pi-1e-6",
-)  # fmt: skip
+    "0",
+    "1e-15",
+    "1e-12",
+    "1e-9",
+    "1e-8",
+    "1e-7",
+    "1e-6",
+    "1e-5",
+    "1e-4",
+    "1e-3",
+    "1e-2",
+    "0.1",
+    "0.5",
+    "1",
+    "2",
+    "3",
+    "pi-1e-3",
+    "pi-1e-6",
+)
 RHO_MAX = 10.0
 
 

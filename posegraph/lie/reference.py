@@ -9,7 +9,7 @@ rounds it to float64.  Inverses are exact matrix inverses at that precision.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -38,16 +38,16 @@ DIGITS = 60
 _EPS_EXP = -65
 
 
-def _mp_hat(u) -> "mp.matrix":
+def _mp_hat(u) -> mp.matrix:
     x, y, z = (mp.mpf(float(v)) for v in u)
     return mp.matrix([[0, -z, y], [z, 0, -x], [-y, x, 0]])
 
 
-def _norm(m: "mp.matrix") -> "mp.mpf":
+def _norm(m: mp.matrix) -> mp.mpf:
     return mp.sqrt(sum(abs(m[i, j]) ** 2 for i in range(m.rows) for j in range(m.cols)))
 
 
-def _sum(term: Callable[[int], "mp.matrix"]) -> "mp.matrix":
+def _sum(term: Callable[[int], mp.matrix]) -> mp.matrix:
     total = term(0)
     n = 1
     quiet = 0
@@ -71,7 +71,7 @@ class _Powers:
         self.phi = [mp.eye(3)]
         self.u = [mp.zeros(3, 3)]
 
-    def get(self, n: int) -> tuple["mp.matrix", "mp.matrix"]:
+    def get(self, n: int) -> tuple[mp.matrix, mp.matrix]:
         while len(self.phi) <= n:
             # (xi^curly)^n = [[P^n, U_n], [0, P^n]],  U_n = P U_{n-1} + R P^{n-1}
             self.u.append(self.p * self.u[-1] + self.r * self.phi[-1])
@@ -79,13 +79,13 @@ class _Powers:
         return self.phi[n], self.u[n]
 
 
-def _rotation_series(phi, shift: int, scale: float = 1.0) -> "mp.matrix":
+def _rotation_series(phi, shift: int, scale: float = 1.0) -> mp.matrix:
     """sum ((s phi)^)^n / (n + shift)!."""
     pw = _Powers(np.r_[0.0, 0.0, 0.0, phi], scale)
     return _sum(lambda n: pw.get(n)[0] / mp.factorial(n + shift))
 
 
-def _blocks(a, b, c) -> "mp.matrix":
+def _blocks(a, b, c) -> mp.matrix:
     out = mp.zeros(6, 6)
     for i in range(3):
         for j in range(3):
@@ -95,41 +95,41 @@ def _blocks(a, b, c) -> "mp.matrix":
     return out
 
 
-def so3_exp(phi) -> "mp.matrix":
+def so3_exp(phi) -> mp.matrix:
     """C = sum (phi^)^n / n!."""
     with mp.workdps(DIGITS):
         return _rotation_series(phi, 0)
 
 
-def so3_left_jacobian(phi) -> "mp.matrix":
+def so3_left_jacobian(phi) -> mp.matrix:
     """J = sum (phi^)^n / (n + 1)!."""
     with mp.workdps(DIGITS):
         return _rotation_series(phi, 1)
 
 
-def so3_left_jacobian_inv(phi) -> "mp.matrix":
+def so3_left_jacobian_inv(phi) -> mp.matrix:
     with mp.workdps(DIGITS):
         return mp.inverse(so3_left_jacobian(phi))
 
 
-def so3_interp_jacobian(alpha: float, phi) -> "mp.matrix":
+def so3_interp_jacobian(alpha: float, phi) -> mp.matrix:
     """A(alpha, phi) = alpha J(alpha phi) J(phi)^-1."""
     with mp.workdps(DIGITS):
         return mp.mpf(float(alpha)) * _rotation_series(phi, 1, alpha) * so3_left_jacobian_inv(phi)
 
 
-def _se3_series(xi, shift: int, scale: float = 1.0) -> "mp.matrix":
+def _se3_series(xi, shift: int, scale: float = 1.0) -> mp.matrix:
     """sum (s xi^curly)^n / (n + shift)! as a 6x6 matrix."""
     pw = _Powers(xi, scale)
 
-    def term(n: int) -> "mp.matrix":
+    def term(n: int) -> mp.matrix:
         p, u = pw.get(n)
         return _blocks(p, u, p) / mp.factorial(n + shift)
 
     return _sum(term)
 
 
-def se3_exp(xi) -> "mp.matrix":
+def se3_exp(xi) -> mp.matrix:
     """T = exp(xi^) as 4x4: sum (xi^)^n / n! in 4x4 form, [[C, J rho], [0, 1]]."""
     with mp.workdps(DIGITS):
         x = mp.zeros(4, 4)
@@ -140,7 +140,7 @@ def se3_exp(xi) -> "mp.matrix":
             x[i, 3] = mp.mpf(float(xi[i]))
         power = [mp.eye(4)]
 
-        def term(n: int) -> "mp.matrix":
+        def term(n: int) -> mp.matrix:
             while len(power) <= n:
                 power.append(power[-1] * x)
             return power[n] / mp.factorial(n)
@@ -148,43 +148,43 @@ def se3_exp(xi) -> "mp.matrix":
         return _sum(term)
 
 
-def se3_adjoint(xi) -> "mp.matrix":
+def se3_adjoint(xi) -> mp.matrix:
     """Ad(exp(xi^)) = exp(xi^curly) = sum (xi^curly)^n / n!."""
     with mp.workdps(DIGITS):
         return _se3_series(xi, 0)
 
 
-def se3_left_jacobian(xi) -> "mp.matrix":
+def se3_left_jacobian(xi) -> mp.matrix:
     """J(xi) = sum (xi^curly)^n / (n + 1)!."""
     with mp.workdps(DIGITS):
         return _se3_series(xi, 1)
 
 
-def se3_left_jacobian_inv(xi) -> "mp.matrix":
+def se3_left_jacobian_inv(xi) -> mp.matrix:
     with mp.workdps(DIGITS):
         return mp.inverse(se3_left_jacobian(xi))
 
 
-def se3_q_matrix(xi) -> "mp.matrix":
+def se3_q_matrix(xi) -> mp.matrix:
     """The upper-right 3x3 block of J(xi)."""
     with mp.workdps(DIGITS):
         j = se3_left_jacobian(xi)
         return j[0:3, 3:6]
 
 
-def se3_interp_jacobian(alpha: float, xi) -> "mp.matrix":
+def se3_interp_jacobian(alpha: float, xi) -> mp.matrix:
     """A(alpha, xi) = alpha J(alpha xi) J(xi)^-1."""
     with mp.workdps(DIGITS):
         a = mp.mpf(float(alpha))
         return a * _se3_series(xi, 1, scale=alpha) * se3_left_jacobian_inv(xi)
 
 
-def to_numpy(m: "mp.matrix") -> np.ndarray:
+def to_numpy(m: mp.matrix) -> np.ndarray:
     """Round an mpmath matrix to a float64 array."""
     return np.array([[float(m[i, j]) for j in range(m.cols)] for i in range(m.rows)])
 
 
-def relative_error(value: np.ndarray, reference: "mp.matrix") -> float:
+def relative_error(value: np.ndarray, reference: mp.matrix) -> float:
     """||value - reference||_F / max(1, ||reference||_F), computed in extended precision."""
     with mp.workdps(DIGITS):
         diff = mp.matrix(value.tolist()) - reference

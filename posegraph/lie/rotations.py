@@ -72,17 +72,45 @@ def matrix_to_quaternion(c: np.ndarray) -> np.ndarray:
     # w largest
     s = np.sqrt(np.maximum(1.0 + trace, 0.0)) * 2.0
     with np.errstate(divide="ignore", invalid="ignore"):
-        qw = np.stack([(c[..., 2, 1] - c[..., 1, 2]) / s, (c[..., 0, 2] - c[..., 2, 0]) / s,
-                       (c[..., 1, 0] - c[..., 0, 1]) / s, 0.25 * s], axis=-1)
+        qw = np.stack(
+            [
+                (c[..., 2, 1] - c[..., 1, 2]) / s,
+                (c[..., 0, 2] - c[..., 2, 0]) / s,
+                (c[..., 1, 0] - c[..., 0, 1]) / s,
+                0.25 * s,
+            ],
+            axis=-1,
+        )
         s = np.sqrt(np.maximum(1.0 + m00 - m11 - m22, 0.0)) * 2.0
-        qx = np.stack([0.25 * s, (c[..., 0, 1] + c[..., 1, 0]) / s,
-                       (c[..., 0, 2] + c[..., 2, 0]) / s, (c[..., 2, 1] - c[..., 1, 2]) / s], axis=-1)
+        qx = np.stack(
+            [
+                0.25 * s,
+                (c[..., 0, 1] + c[..., 1, 0]) / s,
+                (c[..., 0, 2] + c[..., 2, 0]) / s,
+                (c[..., 2, 1] - c[..., 1, 2]) / s,
+            ],
+            axis=-1,
+        )
         s = np.sqrt(np.maximum(1.0 + m11 - m00 - m22, 0.0)) * 2.0
-        qy = np.stack([(c[..., 0, 1] + c[..., 1, 0]) / s, 0.25 * s,
-                       (c[..., 1, 2] + c[..., 2, 1]) / s, (c[..., 0, 2] - c[..., 2, 0]) / s], axis=-1)
+        qy = np.stack(
+            [
+                (c[..., 0, 1] + c[..., 1, 0]) / s,
+                0.25 * s,
+                (c[..., 1, 2] + c[..., 2, 1]) / s,
+                (c[..., 0, 2] - c[..., 2, 0]) / s,
+            ],
+            axis=-1,
+        )
         s = np.sqrt(np.maximum(1.0 + m22 - m00 - m11, 0.0)) * 2.0
-        qz = np.stack([(c[..., 0, 2] + c[..., 2, 0]) / s, (c[..., 1, 2] + c[..., 2, 1]) / s,
-                       0.25 * s, (c[..., 1, 0] - c[..., 0, 1]) / s], axis=-1)
+        qz = np.stack(
+            [
+                (c[..., 0, 2] + c[..., 2, 0]) / s,
+                (c[..., 1, 2] + c[..., 2, 1]) / s,
+                0.25 * s,
+                (c[..., 1, 0] - c[..., 0, 1]) / s,
+            ],
+            axis=-1,
+        )
     choices = np.stack([qw, qx, qy, qz], axis=-2)
     q = np.take_along_axis(choices, pick[..., None, None], axis=-2)[..., 0, :]
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)

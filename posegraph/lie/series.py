@@ -19,15 +19,15 @@ Bernoulli numbers use ``B_1 = -1/2``; ``F_n`` is Faulhaber's polynomial
 from __future__ import annotations
 
 from fractions import Fraction
-from functools import lru_cache
+from functools import cache
 from math import comb, factorial
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import so3
 from ._scalar import bernoulli_numbers
 from .so3 import _vectors
-from . import so3
 
 __all__ = [
     "bernoulli",
@@ -40,7 +40,7 @@ __all__ = [
 ]
 
 
-@lru_cache(maxsize=None)
+@cache
 def _bernoulli_cached(n: int) -> tuple[Fraction, ...]:
     return tuple(bernoulli_numbers(n))
 
@@ -50,7 +50,7 @@ def bernoulli(n: int) -> Fraction:
     return _bernoulli_cached(n + 1)[n]
 
 
-@lru_cache(maxsize=None)
+@cache
 def _faulhaber_coefficients(n: int) -> tuple[float, ...]:
     """The coefficients of alpha^(n+1-m), m = 0..n, of F_n."""
     b = bernoulli_numbers(n + 1)
@@ -115,4 +115,3 @@ def q_series(xi: ArrayLike, n_terms: int) -> np.ndarray:
         for m in range(n_terms - n):
             total = total + (left @ powers[m]) / factorial(n + m + 2)
     return total
-

@@ -102,7 +102,9 @@ def exp(phi: ArrayLike) -> np.ndarray:
     """C = exp(phi^) = cos(t) 1 + (1 - cos t) a a^T + sin(t) a^, t = |phi|: (..., 3) -> (..., 3, 3)."""
     phi = _vectors(phi, 3)
     t = angle(phi)
-    return assemble(np.cos(t), _scalar.sin_over(t)[..., None] * phi, _scalar.one_minus_cos_over2(t)[..., None] * phi, phi)
+    return assemble(
+        np.cos(t), _scalar.sin_over(t)[..., None] * phi, _scalar.one_minus_cos_over2(t)[..., None] * phi, phi
+    )
 
 
 def left_jacobian(phi: ArrayLike) -> np.ndarray:
@@ -110,7 +112,10 @@ def left_jacobian(phi: ArrayLike) -> np.ndarray:
     phi = _vectors(phi, 3)
     t = angle(phi)
     return assemble(
-        _scalar.sin_over(t), _scalar.one_minus_cos_over2(t)[..., None] * phi, _scalar.t_minus_sin_over3(t)[..., None] * phi, phi
+        _scalar.sin_over(t),
+        _scalar.one_minus_cos_over2(t)[..., None] * phi,
+        _scalar.t_minus_sin_over3(t)[..., None] * phi,
+        phi,
     )
 
 

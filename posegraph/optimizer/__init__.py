@@ -24,8 +24,8 @@ the robust loss), extra factors included.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import replace
-from typing import Sequence
 
 import numpy as np
 
@@ -82,15 +82,25 @@ def initial_poses(
         return graph.poses, "file", []
     loops = graph.num_edges - (graph.num_vertices - len(np.unique(graph.components())))
     if init == "spanning-tree" or (init == "auto" and loops <= 0 and not factors):
-        notes = ["auto: no loop closures, so the edges composed along the tree are the optimum"] if init == "auto" else []
+        notes = (
+            ["auto: no loop closures, so the edges composed along the tree are the optimum"] if init == "auto" else []
+        )
         return spanning_tree(graph, gauge), "spanning-tree", notes
     guess = chordal(graph, gauge)
     if init == "chordal":
         return guess, "chordal", []
     file_cost, chordal_cost = graph_cost(graph, None, loss, factors), graph_cost(graph, guess, loss, factors)
     if chordal_cost < file_cost:
-        return guess, "chordal", [f"auto: chordal start (cost {chordal_cost:.6g}) over the file's (cost {file_cost:.6g})"]
-    return graph.poses, "file", [f"auto: the file's start (cost {file_cost:.6g}) over chordal (cost {chordal_cost:.6g})"]
+        return (
+            guess,
+            "chordal",
+            [f"auto: chordal start (cost {chordal_cost:.6g}) over the file's (cost {file_cost:.6g})"],
+        )
+    return (
+        graph.poses,
+        "file",
+        [f"auto: the file's start (cost {file_cost:.6g}) over chordal (cost {chordal_cost:.6g})"],
+    )
 
 
 def _check(graph: PoseGraph, backend: str, loss: RobustLoss | None, optimizer: str, factors) -> None:
@@ -151,10 +161,19 @@ def solve(
         else:
             from . import gtsam_backend
 
-            result = gtsam_backend.run(graph.with_poses(poses), gauge, backend, optimizer, loss, params, progress, factors)
+            result = gtsam_backend.run(
+                graph.with_poses(poses), gauge, backend, optimizer, loss, params, progress, factors
+            )
     except FloatingPointError as exc:
         raise InputError(graph.source or "graph", None, f"{exc}: check the file's poses and measurements") from None
     if result.final_cost >= result.initial_cost and result.termination not in ("interrupted", "nothing to optimise"):
         notes.append("the optimisation did not reduce the cost")
-    return replace(result, time_s=time.perf_counter() - start, backend=backend, init=used, init_time_s=init_time,
-                   file_cost=file_cost, notes=tuple(notes))  # fmt: skip
+    return replace(
+        result,
+        time_s=time.perf_counter() - start,
+        backend=backend,
+        init=used,
+        init_time_s=init_time,
+        file_cost=file_cost,
+        notes=tuple(notes),
+    )

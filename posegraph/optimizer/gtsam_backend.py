@@ -18,11 +18,10 @@ history, progress and Ctrl-C work; the convergence test is GTSAM's own
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 
 import gtsam
 import numpy as np
-
-from typing import Sequence
 
 from factors import FactorSet
 from factors.loss import RobustLoss
@@ -118,7 +117,9 @@ def _iterate(opt, optimizer: str, params: LMParams, history: list, progress, sta
         new = float(opt.error())  # includes the gauge priors, ~0 (see the module docstring)
         lam = float(opt.lambda_()) if optimizer == "lm" else 0.0
         uphill = not new <= current and optimizer != "lm"  # GN or Dogleg stepped uphill (or to NaN)
-        history.append(Iteration(len(history), current if uphill else new, lam, float("nan"), time.perf_counter() - start))
+        history.append(
+            Iteration(len(history), current if uphill else new, lam, float("nan"), time.perf_counter() - start)
+        )
         if progress:
             progress(history[-1])
         if uphill:

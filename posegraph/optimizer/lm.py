@@ -31,8 +31,9 @@ the same iterations in the right chart instead (``H_right = H_left Ad(T)``,
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import NamedTuple, Sequence
+from typing import NamedTuple
 
 import gtsam
 import numpy as np
@@ -45,7 +46,11 @@ from .result import Iteration, ProgressCallback, Result
 
 _UNIT6 = gtsam.noiseModel.Unit.Create(6)
 CHARTS = ("left", "right")
-ORDERINGS = {"colamd": "ColamdGaussianFactorGraph", "metis": "MetisGaussianFactorGraph", "natural": "NaturalGaussianFactorGraph"}
+ORDERINGS = {
+    "colamd": "ColamdGaussianFactorGraph",
+    "metis": "MetisGaussianFactorGraph",
+    "natural": "NaturalGaussianFactorGraph",
+}
 
 __all__ = ["LevenbergMarquardt", "CHARTS", "ORDERINGS"]
 
@@ -130,7 +135,7 @@ def _blocks(group: _Group, rows: np.ndarray) -> list[np.ndarray]:
     return [rows[lo:hi].reshape((hi - lo) * rows.shape[1], *rows.shape[2:]) for lo, hi in zip(bounds[:-1], bounds[1:])]
 
 
-def _jacobian_factor(keys: np.ndarray, height: int) -> "gtsam.JacobianFactor":
+def _jacobian_factor(keys: np.ndarray, height: int) -> gtsam.JacobianFactor:
     """A zero JacobianFactor of ``height`` rows on 6-dimensional variables ``keys``."""
     unit = _UNIT6 if height == 6 else gtsam.noiseModel.Unit.Create(height)
     zeros_a, zeros_b = np.zeros((height, 6)), np.zeros(height)
@@ -205,7 +210,7 @@ class LevenbergMarquardt:
         self._ordering = self._make_ordering()  # with the damping factors: every free pose is in it
         self._lins: list[Linearization] = []
 
-    def _make_ordering(self) -> "gtsam.Ordering":
+    def _make_ordering(self) -> gtsam.Ordering:
         kind = self.params.ordering.lower()
         if kind not in ORDERINGS:
             raise ValueError(f"unknown ordering {self.params.ordering!r}: expected one of {', '.join(ORDERINGS)}")

@@ -6,7 +6,7 @@ edges plus any extra factor sets over the same vertex indices.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

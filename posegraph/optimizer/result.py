@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
 
 import numpy as np
 
@@ -22,8 +22,13 @@ class Iteration:
 
     def to_dict(self) -> dict:
         step = None if np.isnan(self.step_norm) else self.step_norm  # NaN: not reported by the backend
-        return {"iteration": self.iteration, "cost": self.cost, "lambda": self.lambda_,
-                "step_norm": step, "time_s": self.time_s}  # fmt: skip
+        return {
+            "iteration": self.iteration,
+            "cost": self.cost,
+            "lambda": self.lambda_,
+            "step_norm": step,
+            "time_s": self.time_s,
+        }
 
 
 @dataclass(frozen=True)
@@ -60,14 +65,22 @@ class Result:
     @classmethod
     def from_history(
         cls, poses: np.ndarray, history: Sequence[Iteration], termination: str, time_s: float, backend: str
-    ) -> "Result":
+    ) -> Result:
         """A backend's result: the costs and the iteration count read from the history."""
-        return cls(poses=poses, initial_cost=history[0].cost, final_cost=history[-1].cost,
-                   iterations=history[-1].iteration, time_s=time_s, termination=termination,
-                   history=tuple(history), backend=backend, init="")  # fmt: skip
+        return cls(
+            poses=poses,
+            initial_cost=history[0].cost,
+            final_cost=history[-1].cost,
+            iterations=history[-1].iteration,
+            time_s=time_s,
+            termination=termination,
+            history=tuple(history),
+            backend=backend,
+            init="",
+        )
 
     @classmethod
-    def unchanged(cls, poses: np.ndarray, cost: float, termination: str) -> "Result":
+    def unchanged(cls, poses: np.ndarray, cost: float, termination: str) -> Result:
         """A run that did not move the poses (every pose fixed, say)."""
         return cls.from_history(poses, [Iteration(0, cost, 0.0, 0.0, 0.0)], termination, 0.0, "")
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -63,8 +63,7 @@ def plot_optimization(
     ax.grid(alpha=0.3)
     axc = fig.add_subplot(1, panels, col + 1)
     c = np.asarray(costs, dtype=float)
-    axc.semilogy(np.arange(c.size), np.maximum(c, np.finfo(float).tiny), "o-", color="tab:green", ms=4,
-                 label="cost")
+    axc.semilogy(np.arange(c.size), np.maximum(c, np.finfo(float).tiny), "o-", color="tab:green", ms=4, label="cost")
     if file_cost is not None and c.size and not np.isclose(file_cost, c[0]):
         axc.axhline(file_cost, color="tab:red", ls="--", lw=0.8, label=f"at the file's poses ({file_cost:.4g})")
         axc.legend(loc="best", fontsize=8)
@@ -90,8 +89,12 @@ def plot_cost_curves(path: str | os.PathLike, curves: dict[str, Sequence[float]]
     for k, (name, costs) in enumerate(curves.items()):
         c = np.asarray(costs, dtype=float)
         style = dict(marker=markers[k % len(markers)], ms=4, lw=1.2)
-        axes[0].semilogy(np.arange(c.size), np.maximum(c, np.finfo(float).tiny), **style,
-                         label=f"{name} ({c.size - 1} it, {c[-1]:.10g})")  # fmt: skip
+        axes[0].semilogy(
+            np.arange(c.size),
+            np.maximum(c, np.finfo(float).tiny),
+            **style,
+            label=f"{name} ({c.size - 1} it, {c[-1]:.10g})",
+        )
         excess = np.maximum(c - best, 1e-16 * max(abs(best), 1.0))
         axes[1].semilogy(np.arange(c.size), excess, **style, label=name)
     for ax in axes:

@@ -39,8 +39,14 @@ def plot_smoothing(
     ax = fig.add_subplot(2, 2, 1)
     for label, (_, poses) in tracks:
         p = poses[:, :3, 3]
-        ax.plot(p[:, 0], p[:, 1], color=_COLOURS[label], lw=0.6 if label == "input" else 0.9,
-                alpha=0.6 if label == "input" else 0.9, label=label)  # fmt: skip
+        ax.plot(
+            p[:, 0],
+            p[:, 1],
+            color=_COLOURS[label],
+            lw=0.6 if label == "input" else 0.9,
+            alpha=0.6 if label == "input" else 0.9,
+            label=label,
+        )
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_title("top view (x, y)")
     ax.set_xlabel("x [m]")
@@ -59,10 +65,20 @@ def plot_smoothing(
     t0 = inp[0][0]
     if errors:
         for label, e in errors.items():
-            axt.plot(e.times - t0, 100 * e.ape_trans_each, color=_COLOURS[label], lw=0.6,
-                     label=f"{label}: RMSE {100 * e.ape_trans.rmse:.3g} cm")  # fmt: skip
-            axr.plot(e.times - t0, e.ape_rot_each, color=_COLOURS[label], lw=0.6,
-                     label=f"{label}: RMSE {e.ape_rot.rmse:.3g} deg")  # fmt: skip
+            axt.plot(
+                e.times - t0,
+                100 * e.ape_trans_each,
+                color=_COLOURS[label],
+                lw=0.6,
+                label=f"{label}: RMSE {100 * e.ape_trans.rmse:.3g} cm",
+            )
+            axr.plot(
+                e.times - t0,
+                e.ape_rot_each,
+                color=_COLOURS[label],
+                lw=0.6,
+                label=f"{label}: RMSE {e.ape_rot.rmse:.3g} deg",
+            )
         axt.set_title("APE translation")
         axr.set_title("APE rotation")
         axt.set_ylabel("error [cm]")

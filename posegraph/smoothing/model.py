@@ -89,14 +89,22 @@ def build_factors(t: np.ndarray, poses: np.ndarray, tau: np.ndarray, noise: Nois
     if noise.relative:
         measured = se3.inverse(poses[:-1]) @ poses[1:]
         data = InterpolatedBetweenFactors(
-            a1=j[:-1], a2=j[:-1] + 1, alpha_a=alpha[:-1], b1=j[1:], b2=j[1:] + 1, alpha_b=alpha[1:],
-            measured=measured, sqrt_information=_diagonal(r, measured.shape[0]),
-        )  # fmt: skip
+            a1=j[:-1],
+            a2=j[:-1] + 1,
+            alpha_a=alpha[:-1],
+            b1=j[1:],
+            b2=j[1:] + 1,
+            alpha_b=alpha[1:],
+            measured=measured,
+            sqrt_information=_diagonal(r, measured.shape[0]),
+        )
     else:
-        data = InterpolationFactors(i1=j, i2=j + 1, alpha=alpha, measured=poses,
-                                    sqrt_information=_diagonal(r, poses.shape[0]))  # fmt: skip
+        data = InterpolationFactors(
+            i1=j, i2=j + 1, alpha=alpha, measured=poses, sqrt_information=_diagonal(r, poses.shape[0])
+        )
     k = np.arange(1, tau.size - 1)
     dt1, dt2 = tau[k] - tau[k - 1], tau[k + 1] - tau[k]
-    motion = ConstantVelocityFactors(i0=k - 1, i1=k, i2=k + 1, dt1=dt1, dt2=dt2,
-                                     sqrt_information=motion_sqrt_information(noise.q_psd, dt1, dt2))  # fmt: skip
+    motion = ConstantVelocityFactors(
+        i0=k - 1, i1=k, i2=k + 1, dt1=dt1, dt2=dt2, sqrt_information=motion_sqrt_information(noise.q_psd, dt1, dt2)
+    )
     return [data, motion]

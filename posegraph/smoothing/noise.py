@@ -177,7 +177,7 @@ class _Spectrum:
     n: int
 
     @classmethod
-    def of(cls, x: np.ndarray, order: int = 2) -> "_Spectrum":
+    def of(cls, x: np.ndarray, order: int = 2) -> _Spectrum:
         n = x.shape[0]
         j = np.arange(n, dtype=float)[:, None]
         if order == 2:  # the smoother keeps straight lines: take the best one out (exactly, for the residual)
@@ -192,14 +192,24 @@ class _Spectrum:
         c = np.where(k == 0, np.sqrt(1.0 / n), np.sqrt(2.0 / n))
         u = c * (np.cos(1.5 * np.pi * k / n) - np.cos(0.5 * np.pi * k / n))
         w = c * (np.cos(np.pi * k * (2 * n - 1) / (2 * n)) - np.cos(np.pi * k * (2 * n - 3) / (2 * n)))
-        prods = {"yy": y * y, "uy": u[:, None] * y, "wy": w[:, None] * y, "uu": u * u, "uw": u * w, "ww": w * w,
-                 "d": d, "count": np.ones(n)}
+        prods = {
+            "yy": y * y,
+            "uy": u[:, None] * y,
+            "wy": w[:, None] * y,
+            "uu": u * u,
+            "uw": u * w,
+            "ww": w * w,
+            "d": d,
+            "count": np.ones(n),
+        }
         edges = np.unique(np.concatenate([[0, 1], np.round(np.geomspace(1, n, 800)).astype(int), [n]]))
         starts = edges[:-1]
         mid = np.sqrt(np.maximum(edges[:-1], 0.5) * np.maximum(edges[1:] - 1, 0.5))
         bands = {key: np.add.reduceat(v, starts, axis=0) for key, v in prods.items()}
-        bands.update(count=np.diff(edges).astype(float),
-                     d=np.where(starts == 0, 0.0, 2.0 - 2.0 * np.cos(np.pi * np.minimum(mid, n - 1) / n)))  # fmt: skip
+        bands.update(
+            count=np.diff(edges).astype(float),
+            d=np.where(starts == 0, 0.0, 2.0 - 2.0 * np.cos(np.pi * np.minimum(mid, n - 1) / n)),
+        )
         return cls(np.array(trend), y, d, u, w, prods, bands, n)
 
     def risk(self, lam: np.ndarray, sigma: float, order: int, column: int, banded: bool = False) -> np.ndarray:
@@ -322,7 +332,9 @@ def estimate_noise(
     smoothed per world axis (None with ``relative``, and for a piece too short to take
     part: fewer than 8 poses, when others have more).
     """
-    index = [k for k, (t, _) in enumerate(pieces) if t.size >= 8] or [k for k, (t, _) in enumerate(pieces) if t.size >= 3]
+    index = [k for k, (t, _) in enumerate(pieces) if t.size >= 8] or [
+        k for k, (t, _) in enumerate(pieces) if t.size >= 3
+    ]
     if not index:
         raise ValueError("noise estimation needs a piece of at least 3 poses")
     usable = [pieces[k] for k in index]
@@ -380,8 +392,9 @@ def estimate_noise(
     return model, guesses
 
 
-def translation_psd(pieces: list[tuple[np.ndarray, np.ndarray]], rotations: list[np.ndarray],
-                    sigma_trans: float) -> np.ndarray:
+def translation_psd(
+    pieces: list[tuple[np.ndarray, np.ndarray]], rotations: list[np.ndarray], sigma_trans: float
+) -> np.ndarray:
     """Translation PSDs (3,) by SURE along the body-frame paths ``x_i = sum C_k^T (p_{k+1} - p_k)``
     with the given rotations (n, 3, 3) per piece (e.g. smoothed ones), floored as in estimate_noise."""
     sig = np.full(3, max(float(sigma_trans), SIGMA_FLOOR))
@@ -391,8 +404,9 @@ def translation_psd(pieces: list[tuple[np.ndarray, np.ndarray]], rotations: list
             continue
         m = nice_length(t.size, up=False)
         steps = np.einsum("nji,nj->ni", c[: m - 1], np.diff(z[:m, :3, 3], axis=0))
-        spectra.append((_Spectrum.of(np.concatenate([np.zeros((1, 3)), np.cumsum(steps, axis=0)])),
-                        float(np.median(np.diff(t)))))  # fmt: skip
+        spectra.append(
+            (_Spectrum.of(np.concatenate([np.zeros((1, 3)), np.cumsum(steps, axis=0)])), float(np.median(np.diff(t))))
+        )
     if not spectra:
         raise ValueError("no piece of at least 8 poses")
     q = _choose_q(spectra, sig, 2)
@@ -403,5 +417,11 @@ def with_smoothness(model: NoiseModel, smoothness: float) -> NoiseModel:
     """The model with the motion prior ``smoothness`` times as strong (PSDs divided by it)."""
     if smoothness == 1.0:
         return model
-    return NoiseModel(model.sigma_trans, model.sigma_rot, model.q_psd / smoothness,
-                      model.smoothing_time * smoothness**0.25, model.relative, model.estimated)  # fmt: skip
+    return NoiseModel(
+        model.sigma_trans,
+        model.sigma_rot,
+        model.q_psd / smoothness,
+        model.smoothing_time * smoothness**0.25,
+        model.relative,
+        model.estimated,
+    )

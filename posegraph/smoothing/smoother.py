@@ -40,8 +40,8 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Callable
 
 import numpy as np
 
@@ -224,10 +224,16 @@ def _gap_notes(traj: Trajectory, t: np.ndarray, max_gap: float) -> list[str]:
         cut = int(np.sum(step > max_gap))
         where = traj.line_of(int(worst) + 1)
         at = f"line {where}" if where else f"pose {int(worst) + 1}"
-        what = (f"{cut} of them longer than --max-gap {max_gap:g} s: the trajectory is smoothed in {cut + 1} "
-                "separate pieces" if cut else f"all bridged by the motion model (at most --max-gap {max_gap:g} s)")
-        notes.append(f"{traj.source}: {big.size} gaps longer than {GAP_WARN_FACTOR:g}x the median interval "
-                     f"({med:.4g} s), the longest {step[worst]:.4g} s before {at}; {what}")
+        what = (
+            f"{cut} of them longer than --max-gap {max_gap:g} s: the trajectory is smoothed in {cut + 1} "
+            "separate pieces"
+            if cut
+            else f"all bridged by the motion model (at most --max-gap {max_gap:g} s)"
+        )
+        notes.append(
+            f"{traj.source}: {big.size} gaps longer than {GAP_WARN_FACTOR:g}x the median interval "
+            f"({med:.4g} s), the longest {step[worst]:.4g} s before {at}; {what}"
+        )
     return notes
 
 
@@ -262,8 +268,10 @@ def smooth(
     slices = split_pieces(t, max_gap)
     short = [s for s in slices if s.stop - s.start < 3]
     if len(short) == len(slices):
-        raise ValueError(f"every piece between gaps longer than {max_gap:g} s has fewer than 3 poses: "
-                         "nothing to smooth (raise --max-gap?)")
+        raise ValueError(
+            f"every piece between gaps longer than {max_gap:g} s has fewer than 3 poses: "
+            "nothing to smooth (raise --max-gap?)"
+        )
     if short:
         notes.append(f"{traj.source}: {len(short)} pieces of fewer than 3 poses between gaps are written unchanged")
         warn(notes[-1], stacklevel=2)
@@ -316,9 +324,12 @@ def smooth(
 def _solve(piece, tau, noise: NoiseModel, init: np.ndarray, o: SmoothOptions, progress=None):
     """(Result, LevenbergMarquardt) of one piece from keyframe poses ``init``; KeyboardInterrupt if interrupted."""
     tp, zp = piece
-    params = LMParams(max_iters=o.max_iters, relative_tol=o.relative_tol, absolute_tol=o.absolute_tol_per_pose * tp.size)
-    lm = LevenbergMarquardt(build_factors(tp, zp, tau, noise), init, fixed=(0,) if o.relative else (), params=params,
-                    chart="right")  # fmt: skip
+    params = LMParams(
+        max_iters=o.max_iters, relative_tol=o.relative_tol, absolute_tol=o.absolute_tol_per_pose * tp.size
+    )
+    lm = LevenbergMarquardt(
+        build_factors(tp, zp, tau, noise), init, fixed=(0,) if o.relative else (), params=params, chart="right"
+    )
     result = lm.run(progress)
     if result.termination == "interrupted":
         raise KeyboardInterrupt
@@ -380,14 +391,28 @@ def _refine_translation(data, taus, noise: NoiseModel, solved: dict, o: SmoothOp
                 moved, cost, spent = trial[k]
                 result, lm = solved[k]
                 work[k] = moved
-                solved[k] = (replace(result, poses=moved, final_cost=cost, iterations=result.iterations + 1,
-                                     time_s=result.time_s + spent), lm)  # fmt: skip
+                solved[k] = (
+                    replace(
+                        result,
+                        poses=moved,
+                        final_cost=cost,
+                        iterations=result.iterations + 1,
+                        time_s=result.time_s + spent,
+                    ),
+                    lm,
+                )
     for k in keys:  # the solver holds the weights kept
         solved[k][1].set_factors(1, build_factors(*data[k], taus[k], noise)[1])
     if not changed:
         return noise, solved, None
-    return noise, solved, ("motion prior refined with the smoothed rotations (lower estimated risk): translation "
-                           "PSD " + ", ".join(changed))
+    return (
+        noise,
+        solved,
+        (
+            "motion prior refined with the smoothed rotations (lower estimated risk): translation "
+            "PSD " + ", ".join(changed)
+        ),
+    )
 
 
 def _output_times(tp: np.ndarray, resample_dt: float | None) -> np.ndarray:

@@ -44,11 +44,12 @@ class Stats:
     count: int
 
     @classmethod
-    def of(cls, e: np.ndarray) -> "Stats":
+    def of(cls, e: np.ndarray) -> Stats:
         if e.size == 0:
             return cls(float("nan"), float("nan"), float("nan"), float("nan"), 0)
-        return cls(float(np.sqrt(np.mean(e * e))), float(np.mean(e)), float(np.median(e)), float(np.max(e)),
-                   int(e.size))  # fmt: skip
+        return cls(
+            float(np.sqrt(np.mean(e * e))), float(np.mean(e)), float(np.median(e)), float(np.max(e)), int(e.size)
+        )
 
     def to_dict(self) -> dict:
         return {"rmse": self.rmse, "mean": self.mean, "median": self.median, "max": self.max, "count": self.count}
@@ -168,8 +169,10 @@ def evaluate(
     t_est, est, t_gt, gt = estimate.timestamps, estimate.poses, ground_truth.timestamps, ground_truth.poses
     i_est, i_gt = associate(t_est, t_gt, t_max_diff)
     if i_est.size < 2:
-        raise ValueError(f"only {i_est.size} estimate poses have a ground-truth pose within {t_max_diff:g} s "
-                         "(different time bases? raise --t-max-diff)")
+        raise ValueError(
+            f"only {i_est.size} estimate poses have a ground-truth pose within {t_max_diff:g} s "
+            "(different time bases? raise --t-max-diff)"
+        )
     e, g = est[i_est], gt[i_gt]
     g_align = alignment(e, g, align)
     e = apply_alignment(g_align, e)
@@ -182,8 +185,13 @@ def evaluate(
     rel_g = _relative(g, ok, j[ok])
     err = _relative(np.concatenate([rel_g, rel_e]), np.arange(ok.size), np.arange(ok.size) + ok.size)
     return Errors(
-        ape_trans=Stats.of(trans), ape_rot=Stats.of(rot),
-        rpe_trans=Stats.of(np.linalg.norm(err[:, :3, 3], axis=1)), rpe_rot=Stats.of(_angle_deg(err[:, :3, :3])),
-        times=np.asarray(t_est, dtype=float)[i_est], ape_trans_each=trans, ape_rot_each=rot, aligned=e,
+        ape_trans=Stats.of(trans),
+        ape_rot=Stats.of(rot),
+        rpe_trans=Stats.of(np.linalg.norm(err[:, :3, 3], axis=1)),
+        rpe_rot=Stats.of(_angle_deg(err[:, :3, :3])),
+        times=np.asarray(t_est, dtype=float)[i_est],
+        ape_trans_each=trans,
+        ape_rot_each=rot,
+        aligned=e,
         alignment=g_align,
-    )  # fmt: skip
+    )

@@ -51,17 +51,25 @@ class Trajectory:
             return None
         return int(self.lines[k])
 
-    def with_poses(self, poses: np.ndarray) -> "Trajectory":
+    def with_poses(self, poses: np.ndarray) -> Trajectory:
         """The same trajectory (times, lines, kept lines and columns) with other poses."""
         poses = np.asarray(poses, dtype=float)
         if poses.shape != self.poses.shape:
             raise ValueError(f"poses must have shape {self.poses.shape}, got {poses.shape}")
         return replace(self, poses=poses)
 
-    def resampled(self, timestamps: np.ndarray, poses: np.ndarray, stamps_ns: np.ndarray | None = None) -> "Trajectory":
+    def resampled(self, timestamps: np.ndarray, poses: np.ndarray, stamps_ns: np.ndarray | None = None) -> Trajectory:
         """A trajectory at other times: kept comment lines go first, per-pose extras are dropped."""
         return Trajectory(
-            timestamps=np.asarray(timestamps, dtype=float), poses=np.asarray(poses, dtype=float), format=self.format,
-            source=self.source, lines=None, stamps_ns=stamps_ns, params=None, columns=None,
-            extra=tuple((0, text) for _, text in self.extra if self.format != "g2o"), graph=None, timed=True,
-        )  # fmt: skip
+            timestamps=np.asarray(timestamps, dtype=float),
+            poses=np.asarray(poses, dtype=float),
+            format=self.format,
+            source=self.source,
+            lines=None,
+            stamps_ns=stamps_ns,
+            params=None,
+            columns=None,
+            extra=tuple((0, text) for _, text in self.extra if self.format != "g2o"),
+            graph=None,
+            timed=True,
+        )

@@ -32,8 +32,9 @@ def _ypr(yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray) -> np.ndarray:
     return rpy_to_matrix(np.stack([roll, pitch, yaw], axis=-1))
 
 
-def _waves(rng: np.random.Generator, t: np.ndarray, fmin: float, fmax: float, rms: float, k: int = 6,
-           falloff: float = 1.0) -> np.ndarray:
+def _waves(
+    rng: np.random.Generator, t: np.ndarray, fmin: float, fmax: float, rms: float, k: int = 6, falloff: float = 1.0
+) -> np.ndarray:
     """A sum of k sinusoids, frequencies log-uniform in [fmin, fmax], amplitudes ~ f^-falloff, given RMS."""
     f = np.exp(rng.uniform(np.log(fmin), np.log(fmax), k))
     amp = f**-falloff
@@ -46,8 +47,9 @@ def handheld(duration: float = 60.0, rate: float = 100.0, seed: int = 0) -> tupl
     """A hand-held camera path: timestamps (n,) from 0 and poses T_world_body (n, 4, 4)."""
     rng = np.random.default_rng(seed)
     t = np.arange(int(round(duration * rate)) + 1) / rate
-    pos = np.stack([_waves(rng, t, 0.02, 0.3, 1.5), _waves(rng, t, 0.02, 0.3, 1.5),
-                    _waves(rng, t, 0.03, 0.4, 0.15) + 1.5], axis=1)  # fmt: skip
+    pos = np.stack(
+        [_waves(rng, t, 0.02, 0.3, 1.5), _waves(rng, t, 0.02, 0.3, 1.5), _waves(rng, t, 0.03, 0.4, 0.15) + 1.5], axis=1
+    )
     gait = 2 * np.pi * 1.8 * t + rng.uniform(0, 2 * np.pi)
     pos[:, 2] += 0.01 * np.sin(gait)
     pos[:, 0] += 0.008 * np.sin(0.5 * gait)
@@ -57,8 +59,14 @@ def handheld(duration: float = 60.0, rate: float = 100.0, seed: int = 0) -> tupl
     return t, homogeneous(_ypr(yaw, pitch, roll), pos)
 
 
-def _smooth_bumps(rng: np.random.Generator, t: np.ndarray, mean_gap: float, width: tuple[float, float],
-                  height: tuple[float, float], signed: bool) -> np.ndarray:
+def _smooth_bumps(
+    rng: np.random.Generator,
+    t: np.ndarray,
+    mean_gap: float,
+    width: tuple[float, float],
+    height: tuple[float, float],
+    signed: bool,
+) -> np.ndarray:
     """A sum of raised-cosine bumps at random times: smooth (C1) profiles of turns or speed changes."""
     out = np.zeros_like(t)
     start = rng.uniform(0, mean_gap)

@@ -34,8 +34,9 @@ How each peer's function maps onto ours:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable, Optional
+from typing import Optional
 
 import numpy as np
 
@@ -191,8 +192,10 @@ def pytransform3d_batched() -> Library:
         log=lambda t: ptr.exponential_coordinates_from_transforms(np.asarray(t)[None])[0][SWAP],
         batch_exp=lambda xi: ptr.transforms_from_exponential_coordinates(xi[:, SWAP]),
         batch_log=ptr.exponential_coordinates_from_transforms,
-        notes={"exp": "trajectories.transforms_from_exponential_coordinates",
-               "log": "trajectories.exponential_coordinates_from_transforms"},  # fmt: skip
+        notes={
+            "exp": "trajectories.transforms_from_exponential_coordinates",
+            "log": "trajectories.exponential_coordinates_from_transforms",
+        },
     )
 
 
@@ -267,8 +270,16 @@ def probe(name: str, python: str) -> tuple[bool, str]:
     return False, lines[-1] if lines else f"exit code {proc.returncode}"
 
 
-def remote(name: str, python: str, xi: np.ndarray, t: np.ndarray, xi_speed: np.ndarray, t_speed: np.ndarray,
-           repeat: int, tmpdir: str) -> Library:  # fmt: skip
+def remote(
+    name: str,
+    python: str,
+    xi: np.ndarray,
+    t: np.ndarray,
+    xi_speed: np.ndarray,
+    t_speed: np.ndarray,
+    repeat: int,
+    tmpdir: str,
+) -> Library:
     """Library ``name`` evaluated by ``python`` on the inputs ``xi`` (k, 6), ``t`` (k, 4, 4), answers looked up."""
     import json
     import subprocess

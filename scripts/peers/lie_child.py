@@ -38,12 +38,12 @@ def main() -> None:
     for k, xi in enumerate(data["xi"]):
         try:
             exp[k] = lib.exp(xi)
-        except Exception as exc:  # noqa: BLE001 (a refusal is a result)
+        except Exception as exc:
             refused.append(f"exp: {type(exc).__name__}: {exc}".splitlines()[0][:120])
     for k, t in enumerate(data["t"]):
         try:
             log[k] = lib.log(t)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             refused.append(f"log: {type(exc).__name__}: {exc}".splitlines()[0][:120])
     np.savez(job["out"], exp=exp, log=log)
     speed = {}
@@ -55,8 +55,17 @@ def main() -> None:
             fn(arg)
             runs.append(time.perf_counter() - start)
         speed[key] = float(np.median(runs)) / len(arg)
-    print(json.dumps({"version": lib.version, "numpy": np.__version__, "per_element": speed,
-                      "elements": len(data["xi_speed"]), "refused": refused[:3]}))  # fmt: skip
+    print(
+        json.dumps(
+            {
+                "version": lib.version,
+                "numpy": np.__version__,
+                "per_element": speed,
+                "elements": len(data["xi_speed"]),
+                "refused": refused[:3],
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -82,8 +82,10 @@ def machine() -> str:
         mem = f", {kib / 2**20:.0f} GiB"
     except (OSError, ValueError, IndexError):
         pass
-    return (f"{cpu}, {os.cpu_count()} cores{mem}; {platform.system()} {platform.release()}; "
-            f"Python {platform.python_version()}; {datetime.date.today().isoformat()}")  # fmt: skip
+    return (
+        f"{cpu}, {os.cpu_count()} cores{mem}; {platform.system()} {platform.release()}; "
+        f"Python {platform.python_version()}; {datetime.date.today().isoformat()}"
+    )
 
 
 def table(header: list[str], rows: list[list[str]], align: str | None = None) -> str:

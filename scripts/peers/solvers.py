@@ -94,11 +94,13 @@ def _quaternion(c: np.ndarray) -> np.ndarray:
 def _rotation(q: np.ndarray) -> np.ndarray:
     """Rotation matrix of a unit quaternion [x, y, z, w]."""
     x, y, z, w = q
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])  # fmt: skip
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def _se2(t: np.ndarray) -> tuple[float, float, float]:
@@ -154,8 +156,15 @@ def run_g2o(data: dict, max_iters: int = MAX_ITERS) -> dict:
     else:
         poses = np.stack([_se2_matrix(*v.estimate().vector()) for v in vertices])
     why = "max iterations" if iterations >= max_iters else "chi2 gain below 1e-6, or no improving step"
-    return {"poses": poses, "iterations": int(iterations), "time": solve, "build": build, "termination": why,
-            "own_cost": float(opt.chi2()), "own_cost_note": "g2o chi2 = sum e^T Omega e"}  # fmt: skip
+    return {
+        "poses": poses,
+        "iterations": int(iterations),
+        "time": solve,
+        "build": build,
+        "termination": why,
+        "own_cost": float(opt.chi2()),
+        "own_cost_note": "g2o chi2 = sum e^T Omega e",
+    }
 
 
 # --------------------------------------------------------------------------- Ceres ---
@@ -169,12 +178,14 @@ def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product of quaternions [x, y, z, w]."""
     ax, ay, az, aw = a
     bx, by, bz, bw = b
-    return np.array([
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    ])  # fmt: skip
+    return np.array(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ]
+    )
 
 
 def _ceres_cost_classes():
@@ -193,7 +204,7 @@ def _ceres_cost_classes():
             self.q_m = _quaternion(z[:3, :3])
             self.s = sqrt_information
 
-        def Evaluate(self, parameters, residuals, jacobians):  # noqa: N802 (Ceres' name)
+        def Evaluate(self, parameters, residuals, jacobians):
             pa, qa, pb, qb = parameters
             ra_t = _rotation(qa).T
             d = pb - pa
@@ -231,7 +242,7 @@ def _ceres_cost_classes():
             self.m = np.array(_se2(z))
             self.s = sqrt_information
 
-        def Evaluate(self, parameters, residuals, jacobians):  # noqa: N802
+        def Evaluate(self, parameters, residuals, jacobians):
             a, b = parameters
             c, s = math.cos(a[2]), math.sin(a[2])
             dx, dy = b[0] - a[0], b[1] - a[1]
@@ -267,9 +278,7 @@ def run_ceres(data: dict, max_iters: int = MAX_ITERS, check_gradients: bool = Fa
         for a, b, z, s in zip(data["edge_i"], data["edge_j"], data["measured"], sqrt_info):
             cost = cost3(z, s)
             costs.append(cost)
-            problem.add_residual_block(
-                cost, None, [positions[a], quaternions[a], positions[b], quaternions[b]]
-            )
+            problem.add_residual_block(cost, None, [positions[a], quaternions[a], positions[b], quaternions[b]])
         for q in quaternions:
             problem.set_manifold(q, pyceres.EigenQuaternionManifold())
         for k in data["gauge"]:
@@ -346,9 +355,14 @@ def run_mrob(data: dict, max_iters: int = MAX_ITERS) -> dict:
         poses = np.stack([np.asarray(x) for x in state])
     else:
         poses = np.stack([_se2_matrix(*np.ravel(x)) for x in state])
-    return {"poses": poses, "iterations": int(iterations), "time": solve, "build": build,
-            "own_cost": float(graph.chi2()),
-            "own_cost_note": "mrob chi2 = 0.5 sum r^T W r, r = Ln(Ti Z Tj^-1)"}  # fmt: skip
+    return {
+        "poses": poses,
+        "iterations": int(iterations),
+        "time": solve,
+        "build": build,
+        "own_cost": float(graph.chi2()),
+        "own_cost_note": "mrob chi2 = 0.5 sum r^T W r, r = Ln(Ti Z Tj^-1)",
+    }
 
 
 # --------------------------------------------------------------------------- GTSAM ---
@@ -392,8 +406,14 @@ def run_gtsam(data: dict, max_iters: int = MAX_ITERS) -> dict:
     opt = gtsam.LevenbergMarquardtOptimizer(factors, values, params)
     result = opt.optimize()
     solve = time.perf_counter() - t0
-    return {"poses": from_values(graph, result), "iterations": int(opt.iterations()), "time": solve,
-            "build": build, "own_cost": float(edges.error(result)), "own_cost_note": "GTSAM error"}  # fmt: skip
+    return {
+        "poses": from_values(graph, result),
+        "iterations": int(opt.iterations()),
+        "time": solve,
+        "build": build,
+        "own_cost": float(edges.error(result)),
+        "own_cost_note": "GTSAM error",
+    }
 
 
 # ----------------------------------------------------------------------- posegraph ---
@@ -406,9 +426,17 @@ def run_posegraph(data: dict, init: str = "auto", dataset: str | None = None) ->
 
     graph = datasets.load(dataset) if dataset else _graph_from_arrays(data)
     r = solve(graph, backend="posegraph", init=init)
-    return {"poses": r.poses, "iterations": int(r.iterations), "time": r.time_s, "build": 0.0,
-            "own_cost": float(r.final_cost), "own_cost_note": "posegraph final_cost (GTSAM's convention)",
-            "termination": r.termination, "init": r.init, "init_time": r.init_time_s}  # fmt: skip
+    return {
+        "poses": r.poses,
+        "iterations": int(r.iterations),
+        "time": r.time_s,
+        "build": 0.0,
+        "own_cost": float(r.final_cost),
+        "own_cost_note": "posegraph final_cost (GTSAM's convention)",
+        "termination": r.termination,
+        "init": r.init,
+        "init_time": r.init_time_s,
+    }
 
 
 def run(name: str, data: dict, max_iters: int = MAX_ITERS, dataset: str | None = None) -> dict:
