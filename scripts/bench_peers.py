@@ -113,7 +113,7 @@ def bench_case(peer: str, python: str, dataset: str, npz: str, tmp: str, args) -
     out_path = str(Path(tmp) / f"{dataset}-{peer}.npy")
     job = {"peer": peer, "npz": npz, "out": out_path, "dataset": dataset, "max_iters": solvers.MAX_ITERS}
     runs = []
-    for k in range(args.repeat):
+    for _ in range(args.repeat):
         r = run_child(python, job, args.timeout)
         if r["status"] != "ok":
             if not runs:

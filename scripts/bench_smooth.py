@@ -220,7 +220,7 @@ def table(headers, rows) -> str:
 
 
 def name(case) -> str:
-    motion, rate, duration, st, sr, _ = case
+    motion, rate, _, st, sr, _ = case
     return f"{motion} {rate} Hz {st * 100:g} cm {sr:g} deg"
 
 

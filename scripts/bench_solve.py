@@ -126,8 +126,8 @@ def main() -> None:
         ok = rel <= 1e-6
         all_ok &= ok
         print(
-            f"{n:<15} {info[n].dim:>3} {r['init']:<8} {r['cost']:16.9f} {ref:14.9g} {rel:10.1e} {'yes' if ok else 'NO':>3} "
-            f"{r['iterations']:>5} {r['time']:7.2f} {r['peak_mib']:9.0f}"
+            f"{n:<15} {info[n].dim:>3} {r['init']:<8} {r['cost']:16.9f} {ref:14.9g} {rel:10.1e} "
+            f"{'yes' if ok else 'NO':>3} {r['iterations']:>5} {r['time']:7.2f} {r['peak_mib']:9.0f}"
         )
     print(f"every dataset at its reference cost (1e-6): {'yes' if all_ok else 'NO'}\n")
 
@@ -155,7 +155,8 @@ def main() -> None:
         direct = run({"dataset": "torus3D", "kind": "gtsam-direct-file"}, 1)
         print("3. torus3D: posegraph default (auto) against GTSAM's LM (default parameters) from the file's guess")
         print(
-            f"   posegraph: cost {ours['cost']:.7f} in {ours['time']:.2f} s ({ours['init']} start, {ours['iterations']} iterations)"
+            f"   posegraph: cost {ours['cost']:.7f} in {ours['time']:.2f} s "
+            f"({ours['init']} start, {ours['iterations']} iterations)"
         )
         print(f"   GTSAM LM:  cost {direct['cost']:.7f} in {direct['time']:.2f} s ({direct['iterations']} iterations)")
         print(f"   time ratio {ours['time'] / direct['time']:.3f} (target <= 0.2)\n")

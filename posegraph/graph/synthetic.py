@@ -69,7 +69,7 @@ def _frames(positions: np.ndarray, up: np.ndarray) -> np.ndarray:
 
 
 def _sphere(n: int, rng: np.random.Generator, radius: float = 50.0):
-    rings = max(2, int(round(np.sqrt(n))))
+    rings = max(2, round(np.sqrt(n)))
     per_ring = int(np.ceil(n / rings))
     k = np.arange(rings * per_ring)[:n]
     ring, col = k // per_ring, k % per_ring
@@ -83,7 +83,7 @@ def _sphere(n: int, rng: np.random.Generator, radius: float = 50.0):
 
 
 def _torus(n: int, rng: np.random.Generator, big: float = 30.0, small: float = 10.0):
-    rings = max(2, int(round(np.sqrt(2 * n))))
+    rings = max(2, round(np.sqrt(2 * n)))
     per_ring = int(np.ceil(n / rings))
     k = np.arange(rings * per_ring)[:n]
     ring, col = k // per_ring, k % per_ring

@@ -152,7 +152,7 @@ def gtsam_data_dir() -> Path:
     spec = importlib.util.find_spec("gtsam")
     if spec is None or not spec.submodule_search_locations:
         return Path("gtsam-is-not-installed")
-    return Path(list(spec.submodule_search_locations)[0]) / "Data"
+    return Path(next(iter(spec.submodule_search_locations))) / "Data"
 
 
 def _gtsam_file(name: str) -> Path | None:

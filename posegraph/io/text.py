@@ -12,13 +12,12 @@ import os
 import re
 import zlib
 from pathlib import Path
-from typing import Union
 
 from ..errors import InputError
 
 __all__ = ["Source", "load_text", "split_lines"]
 
-Source = Union[str, os.PathLike, bytes, bytearray]
+Source = str | os.PathLike | bytes | bytearray
 _CR_END = re.compile(r"\r+(?:\n|\Z)")
 
 

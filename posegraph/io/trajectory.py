@@ -134,7 +134,7 @@ def read_trajectory(
 def read_timestamps(source: Source, name: str | None = None) -> tuple[str, np.ndarray, np.ndarray]:
     """A side file of times: (label, seconds (n,), 1-based lines (n,)); one number a line, '#' comments."""
     text, label = load_text(source, name, "trajectory file")
-    lines, plines = split_lines(text)
+    _, plines = split_lines(text)
     keep = [k for k, s in enumerate(plines) if s.strip() and not s.lstrip().startswith("#")]
     values = _parse_numbers(label, plines, keep, 1, "a time")
     return label, values[:, 0], np.asarray(keep, dtype=np.intp) + 1
@@ -152,7 +152,7 @@ def detect_format(name: str, text: str) -> str:
     for ext in ("tum", "kitti", "euroc"):
         if low.endswith("." + ext):
             return ext
-    lines, plines = split_lines(text)
+    _, plines = split_lines(text)
     for k, s in enumerate(plines):
         s = s.strip()
         if not s or s.startswith("#"):

@@ -30,6 +30,7 @@ the same iterations in the right chart instead (``H_right = H_left Ad(T)``,
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -132,7 +133,7 @@ def _blocks(group: _Group, rows: np.ndarray) -> list[np.ndarray]:
     if len(group.a_views) == len(group.rows):
         return list(rows)
     bounds = group.bounds.tolist()
-    return [rows[lo:hi].reshape((hi - lo) * rows.shape[1], *rows.shape[2:]) for lo, hi in zip(bounds[:-1], bounds[1:])]
+    return [rows[lo:hi].reshape((hi - lo) * rows.shape[1], *rows.shape[2:]) for lo, hi in itertools.pairwise(bounds)]
 
 
 def _jacobian_factor(keys: np.ndarray, height: int) -> gtsam.JacobianFactor:

@@ -21,6 +21,8 @@ Factors (all batched, see ``factors``):
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from factors import InterpolatedBetweenFactors, InterpolationFactors
@@ -39,7 +41,7 @@ def split_pieces(t: np.ndarray, max_gap: float) -> list[slice]:
     """Index ranges of the pieces left after cutting at every gap longer than ``max_gap`` seconds."""
     cuts = np.nonzero(np.diff(t) > max_gap)[0] + 1
     bounds = np.concatenate([[0], cuts, [t.size]])
-    return [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+    return [slice(int(a), int(b)) for a, b in itertools.pairwise(bounds)]
 
 
 def keyframe_times(t: np.ndarray, every: int | None = None, spacing: float | None = None) -> np.ndarray:

@@ -295,7 +295,7 @@ def _choose_q(spectra: list[tuple[_Spectrum, float]], sigma: np.ndarray, order: 
     out = np.empty(sigma.size)
     for c in range(sigma.size):
 
-        def total(log_q: np.ndarray, banded: bool = False) -> np.ndarray:
+        def total(log_q: np.ndarray, banded: bool = False, c: int = c) -> np.ndarray:
             q = 10.0 ** np.asarray(log_q, dtype=float)
             return sum(spec.risk(_lam(q, sigma[c], dt), sigma[c], order, c, banded) for spec, dt in spectra)
 

@@ -280,12 +280,7 @@ def smooth(
     refine = noise is None and not o.relative and o.refine
     if noise is None:
         noise = with_smoothness(estimated, o.smoothness)
-    if o.keyframe_every is not None:
-        every = o.keyframe_every
-    elif o.keyframe_dt is not None:
-        every = None
-    else:
-        every = default_every(noise, med)
+    every = o.keyframe_every if o.keyframe_every is not None or o.keyframe_dt is not None else default_every(noise, med)
 
     solvable = [k for k, (tp, _) in enumerate(data) if tp.size >= 3]
     taus = {k: keyframe_times(data[k][0], every, o.keyframe_dt) for k in solvable}
@@ -304,9 +299,17 @@ def smooth(
         if note:
             notes.append(note)
 
+    pieces, out = _output(traj, slices, data, taus, solved, o.resample_dt)
+    spacing = float(np.median(np.concatenate([np.diff(p.keyframe_times) for p in pieces if p.keyframe_times.size > 1])))
+    return SmoothResult(out, noise, spacing, every, tuple(pieces), time.perf_counter() - start, tuple(notes))
+
+
+def _output(traj: Trajectory, slices, data, taus, solved, resample_dt: float | None) -> tuple[list, Trajectory]:
+    """(the pieces, the output trajectory) at the input's times or every ``resample_dt`` seconds; pieces
+    that were not smoothed (too short) pass through."""
     pieces, out_t, out_poses = [], [], []
     for k, (s, (tp, zp)) in enumerate(zip(slices, data)):
-        tq = _output_times(tp, o.resample_dt)
+        tq = _output_times(tp, resample_dt)
         out_t.append(tq)
         if k not in solved:
             pieces.append(Piece(s.start, s.stop, tp.copy(), zp.copy(), None))
@@ -316,9 +319,8 @@ def smooth(
         pieces.append(Piece(s.start, s.stop, taus[k], result.poses, result))
         out_poses.append(interpolate_keyframes(taus[k], result.poses, tq))
     poses_out = np.concatenate(out_poses)
-    out = traj.with_poses(poses_out) if o.resample_dt is None else _resampled(traj, np.concatenate(out_t), poses_out)
-    spacing = float(np.median(np.concatenate([np.diff(p.keyframe_times) for p in pieces if p.keyframe_times.size > 1])))
-    return SmoothResult(out, noise, spacing, every, tuple(pieces), time.perf_counter() - start, tuple(notes))
+    out = traj.with_poses(poses_out) if resample_dt is None else _resampled(traj, np.concatenate(out_t), poses_out)
+    return pieces, out
 
 
 def _solve(piece, tau, noise: NoiseModel, init: np.ndarray, o: SmoothOptions, progress=None):

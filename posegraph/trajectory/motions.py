@@ -46,7 +46,7 @@ def _waves(
 def handheld(duration: float = 60.0, rate: float = 100.0, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """A hand-held camera path: timestamps (n,) from 0 and poses T_world_body (n, 4, 4)."""
     rng = np.random.default_rng(seed)
-    t = np.arange(int(round(duration * rate)) + 1) / rate
+    t = np.arange(round(duration * rate) + 1) / rate
     pos = np.stack(
         [_waves(rng, t, 0.02, 0.3, 1.5), _waves(rng, t, 0.02, 0.3, 1.5), _waves(rng, t, 0.03, 0.4, 0.15) + 1.5], axis=1
     )
@@ -93,7 +93,7 @@ def car(duration: float = 120.0, rate: float = 50.0, seed: int = 0) -> tuple[np.
     """A car path: timestamps (n,) from 0 and poses T_world_body (n, 4, 4), x forward, z up."""
     rng = np.random.default_rng(seed)
     over = 8  # integrate on a finer grid, then sample
-    n = int(round(duration * rate)) + 1
+    n = round(duration * rate) + 1
     tf = np.arange((n - 1) * over + 1) / (rate * over)
     dt = 1.0 / (rate * over)
     speed = 11.0 + _waves(rng, tf, 0.005, 0.05, 3.0, k=4) - _smooth_bumps(rng, tf, 25.0, (4, 10), (2, 6), False)

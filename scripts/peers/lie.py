@@ -36,13 +36,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Optional
 
 import numpy as np
 
 SWAP = np.array([3, 4, 5, 0, 1, 2])
 
-Fn = Optional[Callable[[np.ndarray], np.ndarray]]
+Fn = Callable[[np.ndarray], np.ndarray] | None
 
 
 def swap6(m: np.ndarray) -> np.ndarray:
