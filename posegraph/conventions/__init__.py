@@ -1,6 +1,8 @@
 """Jacobian conventions of SE(3): charts, conversions between them (``charts``, numpy only),
 their Jacobians checked against numerical derivatives (``checks``, numpy only), and how much exact
 Jacobians matter on a graph (``variants``, which runs the optimiser).
+
+Every public name of ``charts`` and ``checks`` is re-exported here.
 """
 
 from __future__ import annotations
@@ -8,46 +10,11 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from .charts import (
-    ALIASES,
-    CHARTS,
-    G2O_ROTATION_SCALE,
-    Chart,
-    between_jacobians,
-    chart,
-    convert_covariance,
-    convert_information,
-    convert_jacobian,
-    convert_vector,
-    information_g2o_to_phi,
-    information_phi_to_g2o,
-    tangent_map,
-)
-from .checks import CHECK_TOL, DEFAULT_TWIST, JACOBIANS, JacobianChecks, check_jacobians, jacobians, sample_twists
+from . import charts, checks
+from .charts import *  # noqa: F403  (the names of charts.__all__)
+from .checks import *  # noqa: F403  (the names of checks.__all__)
 
-__all__ = [
-    "Chart",
-    "CHARTS",
-    "ALIASES",
-    "chart",
-    "tangent_map",
-    "convert_vector",
-    "convert_covariance",
-    "convert_information",
-    "convert_jacobian",
-    "between_jacobians",
-    "G2O_ROTATION_SCALE",
-    "information_g2o_to_phi",
-    "information_phi_to_g2o",
-    "CHECK_TOL",
-    "DEFAULT_TWIST",
-    "JACOBIANS",
-    "JacobianChecks",
-    "check_jacobians",
-    "jacobians",
-    "sample_twists",
-    "variants",
-]
+__all__ = [*charts.__all__, *checks.__all__, "variants"]  # noqa: F405  (variants: on first use)
 
 
 def __getattr__(name: str) -> Any:

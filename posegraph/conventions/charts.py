@@ -48,6 +48,7 @@ from ..lie.charts import SWAP
 __all__ = [
     "Chart",
     "CHARTS",
+    "ALIASES",
     "chart",
     "tangent_map",
     "convert_vector",

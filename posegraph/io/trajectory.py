@@ -393,13 +393,7 @@ def _quaternion_poses(name: str, lines: np.ndarray, t: np.ndarray, q_xyzw: np.nd
             f"quaternion norm {norm[b]:.6g} is far from 1 (more than {QUAT_MAX:g} off): "
             "not a rotation (columns in the wrong order?)",
         )
-    notes = []
-    off = np.nonzero(dev > QUAT_WARN)[0]
-    if off.size:
-        notes.append(
-            f"{name}: {off.size} quaternions were off unit norm by more than {QUAT_WARN:g} "
-            f"(up to {dev[off].max():.3g}, first at line {lines[off[0]]}); normalised"
-        )
+    notes = _deviation_notes(name, lines, dev, QUAT_WARN, "quaternions were off unit norm", "normalised")
     return rot.homogeneous(rot.quaternion_to_matrix(q), t), _warn_all(notes)
 
 
@@ -421,14 +415,20 @@ def _project_rotations(name: str, lines: np.ndarray, c: np.ndarray) -> tuple[np.
     fix = np.nonzero(dev > _EXACT)[0]
     if fix.size:
         out[fix] = rot.nearest_rotation(c[fix])
-    notes = []
-    off = np.nonzero(dev > ROT_WARN)[0]
-    if off.size:
-        notes.append(
-            f"{name}: {off.size} rotation matrices were off orthonormal by more than {ROT_WARN:g} "
-            f"(up to {dev[off].max():.3g}, first at line {lines[off[0]]}); projected onto SO(3)"
-        )
-    return out, notes
+    return out, _deviation_notes(
+        name, lines, dev, ROT_WARN, "rotation matrices were off orthonormal", "projected onto SO(3)"
+    )
+
+
+def _deviation_notes(name: str, lines: np.ndarray, dev: np.ndarray, limit: float, what: str, done: str) -> list[str]:
+    """One note on the rows whose deviation ``dev`` exceeds ``limit`` (count, largest, first line), or none."""
+    off = np.nonzero(dev > limit)[0]
+    if not off.size:
+        return []
+    return [
+        f"{name}: {off.size} {what} by more than {limit:g} "
+        f"(up to {dev[off].max():.3g}, first at line {lines[off[0]]}); {done}"
+    ]
 
 
 def _check_times(traj: Trajectory, duplicates: str) -> Trajectory:
