@@ -45,6 +45,8 @@ import time
 
 import numpy as np
 
+from posegraph.io.tables import table as plain_table
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 CASES = [
@@ -211,12 +213,9 @@ def run_measured(cmd: list[str]) -> tuple[float, float, subprocess.CompletedProc
 # ------------------------------------------------------------------ report ---
 
 
-def table(headers, rows) -> str:
-    cells = [headers] + [[str(c) for c in r] for r in rows]
-    widths = [max(len(r[k]) for r in cells) for k in range(len(headers))]
-    lines = ["  ".join(c.rjust(w) if k else c.ljust(w) for k, (c, w) in enumerate(zip(r, widths))) for r in cells]
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(lines)
+def table(headers: list[str], rows: list[list[object]]) -> str:
+    """The project's table, the first column left and the others right."""
+    return plain_table(headers, rows, "<" + ">" * (len(headers) - 1))
 
 
 def name(case) -> str:

@@ -137,7 +137,7 @@ def main() -> None:
     print(
         f"{'dataset':<15} "
         + " ".join(f"{b + ' cost':>22} {'s':>7}" for b in backends)
-        + f" {'doc/gtsam':>9} {'|dcost|':>8}"
+        + f" {'pg/gtsam':>9} {'|dcost|':>8}"
     )
     for n in three_d:
         res = {

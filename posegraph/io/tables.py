@@ -1,10 +1,11 @@
-"""Plain-text tables, the one printer of the project (commands, identity checks, benchmark scripts)."""
+"""Tables, printed in one place for the whole project: plain text (commands, identity checks, benchmark
+scripts) and Markdown (the benchmark reports in docs/)."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
-__all__ = ["table"]
+__all__ = ["table", "markdown_table"]
 
 
 def table(headers: Sequence[str], rows: Sequence[Sequence[object]], align: str | None = None) -> str:
@@ -18,6 +19,15 @@ def table(headers: Sequence[str], rows: Sequence[Sequence[object]], align: str |
         lines.append("  ".join(f"{v:{a}{w}}" for v, a, w in zip(row, align, widths)).rstrip())
         if n == 0:
             lines.append("  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def markdown_table(headers: Sequence[str], rows: Sequence[Sequence[object]], align: str | None = None) -> str:
+    """A Markdown table; ``align`` holds '<' or '>' per column (default: the first left, the rest right)."""
+    align = align or "<" + ">" * (len(headers) - 1)
+    rule = ["---:" if a == ">" else "---" for a in align]
+    lines = ["| " + " | ".join(str(h) for h in headers) + " |", "|" + "|".join(rule) + "|"]
+    lines += ["| " + " | ".join(_cell(v) for v in row) + " |" for row in rows]
     return "\n".join(lines)
 
 

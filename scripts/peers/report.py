@@ -9,6 +9,8 @@ import re
 from importlib import metadata
 from pathlib import Path
 
+from posegraph.io.tables import markdown_table
+
 REPO = Path(__file__).resolve().parents[2]
 DOC = REPO / "docs" / "benchmarks.md"
 
@@ -90,8 +92,4 @@ def machine() -> str:
 
 def table(header: list[str], rows: list[list[str]], align: str | None = None) -> str:
     """A Markdown table; ``align`` one character per column, ``l`` or ``r`` (default: first l, rest r)."""
-    align = align or "l" + "r" * (len(header) - 1)
-    rule = ["---:" if a == "r" else "---" for a in align]
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(rule) + "|"]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(lines)
+    return markdown_table(header, rows, None if align is None else align.replace("l", "<").replace("r", ">"))
