@@ -33,15 +33,17 @@ def _pose2(t: np.ndarray) -> gtsam.Pose2:
     return gtsam.Pose2(float(t[0, 2]), float(t[1, 2]), float(np.arctan2(t[1, 0], t[0, 0])))
 
 
-def to_values(graph: PoseGraph) -> gtsam.Values:
-    """The vertex poses as gtsam.Values keyed by vertex id."""
+def to_values(graph: PoseGraph, vertices: np.ndarray | None = None) -> gtsam.Values:
+    """The vertex poses (all, or the vertex indices given) as gtsam.Values keyed by vertex id."""
     values = gtsam.Values()
-    keys = np.asarray(graph.ids).tolist()
+    index = slice(None) if vertices is None else np.asarray(vertices, dtype=np.intp)
+    keys = np.asarray(graph.ids)[index].tolist()
+    poses = graph.poses[index]
     if graph.dim == 3:
-        for key, t in zip(keys, graph.poses):
+        for key, t in zip(keys, poses):
             values.insert(key, gtsam.Pose3(t))
     else:
-        for key, t in zip(keys, graph.poses):
+        for key, t in zip(keys, poses):
             values.insert(key, _pose2(t))
     return values
 

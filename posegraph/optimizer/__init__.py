@@ -147,7 +147,6 @@ def solve(
     poses, used, notes = initial_poses(graph, init, loss, factors)
     init_time = time.perf_counter() - start
     gauge = graph.gauge_vertices() if gauge is None else np.asarray(gauge, dtype=np.intp)
-    file_cost = graph_cost(graph, None, loss, factors)
     try:
         if backend == "posegraph" or len(gauge) == graph.num_vertices:  # the latter: nothing to optimise
             from .lm import LevenbergMarquardt
@@ -166,6 +165,8 @@ def solve(
             )
     except FloatingPointError as exc:
         raise InputError(graph.source or "graph", None, f"{exc}: check the file's poses and measurements") from None
+    # the file's cost: the start's when the start is the file's poses (no second evaluation)
+    file_cost = result.initial_cost if used == "file" else graph_cost(graph, None, loss, factors)
     if result.final_cost >= result.initial_cost and result.termination not in ("interrupted", "nothing to optimise"):
         notes.append("the optimisation did not reduce the cost")
     return replace(

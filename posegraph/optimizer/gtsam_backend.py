@@ -170,10 +170,14 @@ def run(
         termination = "interrupted"
         if optimizer != "gnc" and len(history) > 1:
             best = gtsam.Values(opt.values())
-    poses = from_values(graph, best)
-    if len(history) > 1:
-        poses[gauge] = graph.poses[gauge]  # the soft gauge priors let them move a little: hold them exactly
-        cost = float(edges.error(to_values(graph.with_poses(poses))))  # the cost of the poses returned
+    if len(history) > 1:  # the soft gauge priors let the gauge poses move a little: hold them exactly
+        best = gtsam.Values(best)
+        start_values = to_values(graph, gauge)
+        for key in start_values.keys():
+            best.update(key, start_values.atPose3(key) if graph.dim == 3 else start_values.atPose2(key))
+        cost = float(edges.error(best))  # the cost of the poses returned
         last = history[-1]  # the last entry: the edges' cost alone
         history[-1] = Iteration(last.iteration, cost, last.lambda_, last.step_norm, last.time_s)
+    poses = from_values(graph, best)
+    poses[gauge] = graph.poses[gauge]
     return Result.from_history(poses, history, termination, time.perf_counter() - start, backend)
