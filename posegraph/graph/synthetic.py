@@ -18,14 +18,14 @@ guess is dead reckoning: the noisy odometry composed from the first true pose.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..lie import se3
 from .model import PoseGraph
 
-__all__ = ["SHAPES", "SyntheticGraph", "compose_chain", "make_graph"]
+__all__ = ["SHAPES", "SyntheticGraph", "compose_chain", "make_graph", "break_information"]
 
 SHAPES = ("sphere", "torus", "grid", "random_walk")
 
@@ -188,3 +188,20 @@ def make_graph(
         source=f"synthetic:{shape}:{n_poses}:{seed}",
     )
     return SyntheticGraph(graph, truth, outliers)
+
+
+def break_information(graph: PoseGraph, fraction: float = 1 / 3, seed: int = 0, strength: float = 3.0) -> PoseGraph:
+    """The graph with cubicle.g2o's defect on a ``fraction`` of its edges: cross terms at (z, roll) and
+    (z, pitch) of ``strength`` times ``sqrt(I_zz I_rr)`` (above 1: the matrix is indefinite), random signs.
+    The information stays symmetric; the measurements and poses are unchanged."""
+    if graph.dim != 3:
+        raise ValueError("break_information is for 3D graphs")
+    rng = np.random.default_rng(seed)
+    m = graph.num_edges
+    chosen = np.sort(rng.choice(m, size=round(fraction * m), replace=False))
+    info = graph.information.copy()
+    for axis in (3, 4):  # roll, pitch against z
+        scale = strength * np.sqrt(info[chosen, 2, 2] * info[chosen, axis, axis])
+        value = rng.choice([-1.0, 1.0], size=chosen.size) * scale
+        info[chosen, 2, axis] = info[chosen, axis, 2] = value
+    return replace(graph, information=info)
