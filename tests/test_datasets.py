@@ -156,3 +156,68 @@ def test_wheel_carries_the_datasets(tmp_path: Path) -> None:
         assert f"posegraph/_datasets/{entry.file}" in names
     assert "posegraph/_datasets/README.md" in names
     assert not any(n.startswith("datasets/") for n in names)
+
+
+# ------------------------------------------- paths that are not regular files ---
+
+
+def test_a_directory_is_a_directory_not_a_missing_dataset(tmp_path: Path) -> None:
+    assert datasets.resolve(tmp_path) == tmp_path
+    with pytest.raises(InputError, match=r"is a directory, not a g2o file") as info:
+        datasets.load(tmp_path)
+    assert str(info.value) == f"{tmp_path}: is a directory, not a g2o file"
+    (tmp_path / "sphere2500").mkdir()  # a directory does not hide a dataset of its name
+    cwd = os.getcwd()
+    try:
+        os.chdir(tmp_path)
+        assert datasets.resolve("sphere2500") == datasets.DATASETS["sphere2500"].path
+    finally:
+        os.chdir(cwd)
+
+
+def test_dev_null_and_a_fifo_are_not_regular_files(tmp_path: Path) -> None:
+    import threading
+
+    with pytest.raises(InputError, match=r"^/dev/null: not a regular file \(a character device\), not a g2o file$"):
+        datasets.load("/dev/null")
+    fifo = tmp_path / "graph.g2o"
+    os.mkfifo(fifo)
+    outcome = []
+
+    def read() -> None:
+        try:
+            datasets.load(fifo)
+        except InputError as err:
+            outcome.append(str(err))
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    reader.join(timeout=10)
+    if reader.is_alive():  # blocked in open(): give it a writer, so that it ends, then fail
+        os.close(os.open(fifo, os.O_WRONLY | os.O_NONBLOCK))
+        pytest.fail("reading a FIFO blocked")
+    assert outcome == [f"{fifo}: not a regular file (a FIFO), not a g2o file"]
+    from posegraph.io.text import load_text
+
+    with pytest.raises(InputError, match=r"not a regular file .*, not a trajectory file"):
+        load_text(str(fifo), kind="trajectory file")
+
+
+def test_dash_reads_standard_input(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    import io
+
+    data = datasets.resolve("tinyGrid3D").read_bytes()  # gzip-compressed: recognised on stdin too
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(data)))
+    assert datasets.resolve("-") == Path("-")  # never looked up as a dataset name
+    graph = datasets.load("-")
+    assert graph.source == "<stdin>" and graph.num_vertices == 9
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(b"VERTEX_SE3:QUAT 0 0 0 0 0 0 0\n")))
+    with pytest.raises(InputError, match=r"^<stdin>:1: VERTEX_SE3:QUAT needs 8 fields"):
+        datasets.load("-")
+    (tmp_path / "-").write_bytes(gzip.decompress(data))  # a file named "-": as ./-
+    cwd = os.getcwd()
+    try:
+        os.chdir(tmp_path)
+        assert datasets.load("./-").num_vertices == 9
+    finally:
+        os.chdir(cwd)

@@ -1,5 +1,6 @@
 """posegraph.io.g2o: GTSAM's cost on every dataset, bit-exact round trips, and malformed files
-(hand-written cases and hypothesis mutations) each refused with one clear line or accepted losslessly."""
+(hand-written cases and hypothesis mutations) each refused with one clear line or accepted losslessly
+and written back byte for byte (see also test_g2o_roundtrip.py)."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from hypothesis import strategies as st
 from posegraph.bridge import gtsam_cost, gtsam_information, to_gtsam, to_values
 from posegraph.errors import InputError, InputWarning
 from posegraph.graph import PoseGraph
-from posegraph.io import datasets, format_g2o, parse_g2o, read_g2o, write_g2o
+from posegraph.io import datasets, encode_g2o, format_g2o, parse_g2o, read_g2o, write_g2o
 from posegraph.lie import rotations as rot
 from posegraph.lie import se3
 
@@ -207,10 +208,8 @@ def test_round_trip_is_bit_exact(name: str, tmp_path: Path) -> None:
     assert same_graph(graph, again)
     write_g2o(again, tmp_path / "again.g2o.gz")
     assert gzip.decompress((tmp_path / "again.g2o.gz").read_bytes()) == out.read_bytes()
-    if not graph.initialised_from_edges:  # every number as in the file
-        src = gzip.decompress(datasets.resolve(name).read_bytes()).decode()
-        first_in, first_out = line(src, 1).split(), line(out.read_text(), 1).split()
-        assert [float(x) for x in first_in[1:]] == [float(x) for x in first_out[1:]]
+    if not graph.initialised_from_edges:  # every byte as in the file
+        assert out.read_bytes() == gzip.decompress(datasets.resolve(name).read_bytes())
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -355,7 +354,11 @@ BAD_CASES = {
     "self loop": (replace_line(TEXT3, 9, field(line(TEXT3, 9), 2, "1")), 9, "edge from vertex 1 to itself"),
     "fractional id": (replace_line(TEXT3, 3, field(line(TEXT3, 3), 1, "1.5")), 3, "is not a vertex id"),
     "negative id": (replace_line(TEXT3, 3, field(line(TEXT3, 3), 1, "-1")), 3, "is not a vertex id"),
-    "huge id": (replace_line(TEXT3, 3, field(line(TEXT3, 3), 1, "1" + "0" * 20)), 3, "is not a vertex id"),
+    "huge id": (replace_line(TEXT3, 3, field(line(TEXT3, 3), 1, "1" + "0" * 21)), 3, r"id too large \(limit 2\^53"),
+    "id 1e18": (replace_line(TEXT3, 3, field(line(TEXT3, 3), 1, "1e18")), 3, r"field 1 \('1e18'\): id too large"),
+    "id 2^53": (replace_line(TEXT3, 9, field(line(TEXT3, 9), 2, str(2**53))), 9, r"field 2 .* id too large"),
+    "FIX huge id": (TEXT3 + "FIX " + "9" * 5000 + "\n", 17, "FIX field .* id too large"),
+    "information 1e308": (replace_line(TEXT3, 9, field(line(TEXT3, 9), 10, "1e308")), 9, r"above the limit 1e\+30"),
     "zero quaternion": (
         replace_line(TEXT3, 2, " ".join(V3.split(" ")[:5] + ["0", "0", "0", "0"])),
         2,
@@ -466,8 +469,11 @@ def test_accepted_variants_read_the_same_graph(variant: str, tmp_path: Path) -> 
     graph = read_g2o(path)
     for name in ARRAYS:
         assert np.array_equal(getattr(graph, name), getattr(reference, name)), name
-    assert len(graph.extra) == 1 and graph.extra[0][1].split() == ["#", "test", "graph"]
+    comments = [text for _, text in graph.extra if text.strip()]
+    assert len(comments) == 1 and comments[0].split() == ["#", "test", "graph"]
     assert same_graph(graph, parse_g2o(format_g2o(graph)))
+    if variant != "gzip":  # written back byte for byte, line ends, blanks, BOM and tabs included
+        assert encode_g2o(graph) == data
 
 
 def test_text_and_bytes_sources() -> None:
@@ -487,7 +493,10 @@ def test_mixed_3d_tags_and_toro_vertices() -> None:
     graph = parse_g2o(text)
     assert graph.vertex_tags.tolist() == ["VERTEX3", "VERTEX_SE3:QUAT"]
     assert np.isnan(graph.vertex_params[0, 6])
-    assert format_g2o(graph).split("\n")[0].split() == ["VERTEX3", "0"] + ["0.0"] * 6
+    assert format_g2o(graph) == text  # as read
+    moved = format_g2o(graph.with_poses(graph.poses[[1, 0]]))  # changed: repr, in the vertex's own tag
+    assert moved.split("\n")[0].split()[:2] == ["VERTEX3", "0"] and moved.split("\n")[2] == text.split("\n")[2]
+    assert moved.split("\n")[0].split()[2:5] == ["1.0", "0.0", "0.0"]
     assert same_graph(graph, parse_g2o(format_g2o(graph)))
 
 
@@ -664,10 +673,36 @@ def test_mutated_files_are_refused_clearly_or_read_losslessly(text: str) -> None
         assert err.line is None or 1 <= err.line <= len(split_like_reader(text))
         return
     lines = split_like_reader(text)
-    nonblank = sum(1 for l in lines if l.replace("\t", " ").strip())
     read_as_vertex = int((graph.vertex_lines > 0).sum())
-    assert read_as_vertex + graph.num_edges + len(graph.extra) == nonblank  # nothing dropped
+    assert read_as_vertex + graph.num_edges + len(graph.extra) == len(lines)  # nothing dropped, blanks included
     out = format_g2o(graph)
+    # byte for byte as read; the only addition: VERTEX lines composed for a file without any
+    assert without_composed_vertices(out, graph) == text
     again = quiet(parse_g2o, out, name="out.g2o")
     assert same_graph(graph, again)
     assert format_g2o(again) == out
+    # poses moved: the VERTEX lines read are the only lines that change
+    if graph.dim == 3:
+        poses = se3.exp(np.full((graph.num_vertices, 6), 1e-3)) @ graph.poses
+    else:
+        poses = graph.poses @ rot.se2_to_matrix(np.full((graph.num_vertices, 3), 1e-3))
+    before = pieces_like_reader(text)
+    after = pieces_like_reader(without_composed_vertices(format_g2o(graph.with_poses(poses)), graph))
+    assert len(after) == len(before)
+    vertex = set((graph.vertex_lines[graph.vertex_lines > 0] - 1).tolist())
+    assert all(a == b for k, (a, b) in enumerate(zip(before, after)) if k not in vertex)
+
+
+def pieces_like_reader(text: str) -> list[str]:
+    """The lines of ``text`` as the reader counts them, each with its line end as written."""
+    body = text[1:] if text.startswith("\ufeff") else text
+    sep = "\n" if "\n" in body or "\r" not in body else "\r"
+    return [p for p in re.split(f"(?<={re.escape(sep)})", body) if p]
+
+
+def without_composed_vertices(out: str, graph: PoseGraph) -> str:
+    """``out`` without the VERTEX lines a reader composed (a file with composed ones has no VERTEX line)."""
+    if not graph.initialised_from_edges:
+        return out
+    pieces = re.split(r"(?<=\n)", out)
+    return "".join(p for p in pieces if not p.startswith(("VERTEX_SE2 ", "VERTEX_SE3:QUAT ")))

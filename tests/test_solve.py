@@ -381,3 +381,125 @@ def test_document_lm_handles_factors_on_four_poses():
     ref_poses = gtsam_poses(ref, n)
     assert r.final_cost == pytest.approx(f.cost(ref_poses) + odo.cost(ref_poses), rel=1e-9)
     np.testing.assert_allclose(r.poses, ref_poses, atol=1e-6)
+
+
+# ------------------------------------------ weak, degenerate and huge information ---
+
+
+def tiny_with(scale: float, edges, eigen: np.ndarray | None = None) -> PoseGraph:
+    """tinyGrid3D as read from a file, with the information of ``edges`` (indices) set to ``scale * I``
+    (or, with ``eigen``, to R diag(eigen) R^T for a random rotation R)."""
+    from posegraph.io import datasets, format_g2o, parse_g2o
+
+    graph = datasets.load("tinyGrid3D")
+    info = graph.information.copy()
+    if eigen is None:
+        info[edges] = scale * np.eye(6)
+    else:
+        q, _ = np.linalg.qr(np.random.default_rng(7).normal(size=(6, 6)))
+        info[edges] = q @ np.diag(eigen) @ q.T
+        info[edges] = 0.5 * (info[edges] + np.swapaxes(info[edges], -1, -2))
+    text = format_g2o(replace(graph, information=info))  # through the file, as the command line reads it
+    return parse_g2o(text, name="tiny.g2o")
+
+
+def translation_gradient(graph: PoseGraph, poses: np.ndarray) -> np.ndarray:
+    """Gradient (n, 3) of the chordal translation step's cost sum |L_k (R_i^T (t_j - t_i) - t_k)|^2
+    over the translations, the rotations held at those of ``poses``."""
+    i, j = graph.edge_i, graph.edge_j
+    lower = np.linalg.cholesky(graph.information[:, :3, :3])
+    lr = np.swapaxes(lower, 1, 2) @ np.swapaxes(poses[i, :3, :3], 1, 2)
+    r = np.einsum("kab,kb->ka", lr, poses[j, :3, 3] - poses[i, :3, 3]) - np.einsum(
+        "kab,kb->ka", np.swapaxes(lower, 1, 2), graph.measured[:, :3, 3]
+    )
+    g = np.einsum("kba,kb->ka", lr, r)
+    out = np.zeros((graph.num_vertices, 3))
+    np.add.at(out, j, 2 * g)
+    np.add.at(out, i, -2 * g)
+    return out
+
+
+@pytest.mark.parametrize("scale", [1e-6, 1e-12, 1e-20])
+@pytest.mark.parametrize("backend", ["posegraph", "gtsam"])
+def test_one_weak_edge_never_throws(scale, backend):
+    """The edge 0 -> 1 is vertex 0's only edge: with 1e-6 I GTSAM's Cholesky calls the chordal
+    system indeterminate; with 1e-20 I it is numerically open. The optimum is still the graph's."""
+    graph = tiny_with(scale, [0])
+    best = solve(tiny_with(0.0, []), params=TIGHT).final_cost
+    r = solve(graph, backend=backend)
+    assert r.init == "chordal" and np.isfinite(r.poses).all()
+    assert r.final_cost < r.initial_cost and r.final_cost == pytest.approx(best, rel=1e-6)
+    assert r.termination.startswith("converged")
+    assert any("solved by QR elimination" in note for note in r.notes)
+    assert r.file_cost == pytest.approx(143.3178736, rel=1e-8)
+
+
+def test_the_qr_fallback_solves_the_same_least_squares_problem():
+    from posegraph.optimizer.initialise import chordal
+
+    graph = tiny_with(1e-6, [0])
+    notes: list[str] = []
+    guess = chordal(graph, graph.gauge_vertices(), notes)
+    assert len(notes) == 1 and "translation" in notes[0]
+    grad = translation_gradient(graph, guess)[1:]  # vertex 0 is the anchor
+    scale = np.abs(translation_gradient(graph, graph.poses)[1:]).max()
+    assert np.abs(grad).max() < 1e-8 * scale  # the pull moves the solution by ~1e-12 only
+
+
+def test_all_weak_and_nearly_singular_information():
+    all_weak = tiny_with(1e-6, slice(None))
+    r = solve(all_weak)
+    assert r.termination.startswith("converged") and r.final_cost < 1e-6
+    # one eigenvalue numerically zero (1e-300: the matrix is positive definite, its Cholesky factor exists)
+    near_zero = tiny_with(0.0, [3], eigen=np.array([100, 100, 100, 25, 25, 1e-300]))
+    for backend in ("posegraph", "gtsam"):
+        r = solve(near_zero, backend=backend)
+        assert np.isfinite(r.poses).all() and r.final_cost <= r.initial_cost
+
+
+def test_singular_and_huge_information_are_input_errors():
+    from posegraph.errors import InputError
+    from posegraph.io import datasets
+
+    graph = datasets.load("tinyGrid3D")
+    for value, reason in [
+        (0.0, "not symmetric positive definite"),
+        (-1.0, "not symmetric positive definite"),
+        (1e308, r"information entry 1e\+308 is above the limit 1e\+30"),
+        (np.nan, "non-finite entry"),
+    ]:
+        info = graph.information.copy()
+        info[4, 5, 5] = value
+        with pytest.raises(InputError, match=rf"^tinyGrid3D:14: edge 4 -> 5: .*{reason}"):
+            solve(replace(graph, information=info))
+    info = graph.information.copy()
+    info[2, 0, 1] = 1.0  # not symmetric; an in-memory graph without lines: named by its edge
+    with pytest.raises(InputError, match=r"^graph: edge 2 -> 3: information matrix is not symmetric$"):
+        solve(replace(graph, information=info, edge_lines=None, source=""))
+
+
+@pytest.mark.parametrize("init", INITS)
+def test_an_overflowing_cost_names_the_edge(init):
+    from posegraph.errors import InputError
+    from posegraph.io import datasets
+
+    graph = datasets.load("tinyGrid3D")
+    poses = graph.poses.copy()
+    poses[5, :3, 3] = 1e160  # finite, but its cost is not
+    moved = graph.with_poses(poses)
+    for backend in ("posegraph", "gtsam"):
+        # the first edge at vertex 5 is 4 -> 5, line 14 of the file
+        with pytest.raises(InputError, match=r"^tinyGrid3D:14: the cost of edge 4 -> 5 at the file's poses is not"):
+            solve(moved, backend=backend, init=init)
+
+
+def test_the_auto_note_and_the_result_report_one_file_cost():
+    from posegraph.io import datasets
+
+    graph = datasets.load("tinyGrid3D")
+    r = solve(graph)
+    assert r.init == "chordal" and f"over the file's (cost {r.file_cost:.6g})" in r.notes[-1]
+    at_optimum = graph.with_poses(r.poses)
+    r = solve(at_optimum)
+    assert r.init == "file" and f"auto: the file's start (cost {r.file_cost:.6g})" in r.notes[-1]
+    assert r.file_cost == graph_cost(at_optimum)  # the very number of the note, evaluated once

@@ -10,6 +10,12 @@ and weigh the Lie-algebra error ``log(Z^-1 T_i^-1 T_j)``: the cost is GTSAM's,
 3D graphs hold poses ``(n, 4, 4)`` and information ``(m, 6, 6)``; 2D graphs
 poses ``(n, 3, 3)`` (homogeneous SE(2)) and information ``(m, 3, 3)``.
 
+Information matrices must be finite, symmetric and positive definite, with no
+entry above ``INFORMATION_MAX`` (1e30: a standard deviation under 1e-15, below
+what a double resolves on a unit-scale pose, so that the edge's cost would be
+rounding noise and its normal equations could overflow);
+:func:`information_problem` names the first edge that is not.
+
 Gauge: a graph with several connected components has one free gauge per
 component.  The policy here is to fix one pose per component
 (:meth:`PoseGraph.gauge_vertices`: the component's FIX vertices if it has
@@ -24,7 +30,94 @@ import numpy as np
 
 from .algorithms import connected_components
 
-__all__ = ["PoseGraph"]
+__all__ = ["PoseGraph", "SourceText", "INFORMATION_MAX", "information_problem"]
+
+INFORMATION_MAX = 1e30
+
+
+@dataclass(frozen=True)
+class SourceText:
+    """The text a graph was read from, kept so that a writer can copy unchanged lines byte for byte.
+
+    Attributes:
+        text: the decoded file exactly as read (byte-order mark and line ends included).
+        starts: (L+1,) int64 offsets into ``text``: line k (0-based) is ``text[starts[k]:starts[k+1]]``,
+            its line end included; ``text[:starts[0]]`` is the byte-order mark, if any.
+        ids: (L, 2) int64 the vertex ids each line names, as read: ``[id, -1]`` on a vertex line,
+            ``[i, j]`` on an edge line, ``[-1, -1]`` on any other line.
+    """
+
+    text: str = field(repr=False)
+    starts: np.ndarray = field(repr=False)
+    ids: np.ndarray = field(repr=False)
+
+    @property
+    def num_lines(self) -> int:
+        return int(self.starts.shape[0]) - 1
+
+    def line(self, k: int) -> str:
+        """Line k (0-based) as read, its line end included."""
+        return self.text[self.starts[k] : self.starts[k + 1]]
+
+    @property
+    def ends_with_line_end(self) -> bool:
+        """Whether the last line has a line end (an empty text counts as one)."""
+        return not self.text or self.text[-1] in "\n\r"
+
+    @property
+    def line_end(self) -> str:
+        """The first line's line end ("\\n" for a one-line text without one): the one new lines get."""
+        head = self.text[: self.starts[min(1, self.num_lines)]] if self.num_lines else ""
+        for end in ("\r\n", "\n", "\r"):
+            if head.endswith(end):
+                return end
+        return "\n"
+
+
+def information_problem(information: np.ndarray, symmetric: bool = False) -> tuple[int, str] | None:
+    """(index, reason) of the first unusable information matrix of (m, k, k), or None if all are usable.
+
+    Usable: finite, no entry above INFORMATION_MAX in absolute value, symmetric, positive definite
+    (a Cholesky factor exists).  ``symmetric=True``: the matrices are symmetric by construction
+    (a reader's), not checked again.  Batched (a positive definite matrix's largest entry is on its
+    diagonal); the per-matrix search runs only when one is bad.
+    """
+    info = np.asarray(information, dtype=float)
+    if not info.shape[0]:
+        return None
+    try:
+        np.linalg.cholesky(info)  # reads the lower triangle only
+        definite = True
+    except np.linalg.LinAlgError:
+        definite = False
+    if definite and np.diagonal(info, axis1=1, axis2=2).max() <= INFORMATION_MAX:
+        if symmetric or (info == np.swapaxes(info, 1, 2)).all():
+            return None
+    for r in range(info.shape[0]):  # error path only
+        reason = _matrix_problem(info[r])
+        if reason:
+            return r, reason
+    return None
+
+
+def _matrix_problem(a: np.ndarray) -> str | None:
+    """Why one information matrix is unusable, or None."""
+    if not np.isfinite(a).all():
+        return f"information matrix has a non-finite entry ({a.flat[np.argmax(~np.isfinite(a))]})"
+    top = a.flat[np.argmax(np.abs(a))]
+    if abs(top) > INFORMATION_MAX:
+        return (
+            f"information entry {top:.3g} is above the limit {INFORMATION_MAX:g} (a standard deviation "
+            "under 1e-15, below double precision: its cost would be rounding noise and could overflow)"
+        )
+    if not (a == a.T).all():
+        return "information matrix is not symmetric"
+    try:
+        np.linalg.cholesky(a)
+    except np.linalg.LinAlgError:
+        low = np.linalg.eigvalsh(a).min()
+        return f"information matrix is not symmetric positive definite (smallest eigenvalue {low:.3g})"
+    return None
 
 
 @dataclass(frozen=True)
@@ -53,6 +146,10 @@ class PoseGraph:
             ``posegraph.io.g2o`` for the layouts.  None when not read from a file.
         warnings: one-line messages about changes made while reading (see
             ``posegraph.errors``).
+        source_text: the text read (:class:`SourceText`), so that a writer can copy every line
+            it does not change byte for byte; None for a graph built in memory.  A writer
+            trusts a line only after checking it against the arrays (see ``posegraph.io.g2o``),
+            so arrays changed with ``dataclasses.replace`` are never written with stale text.
     """
 
     dim: int
@@ -73,6 +170,7 @@ class PoseGraph:
     edge_tags: np.ndarray | None = field(default=None, repr=False)
     edge_params: np.ndarray | None = field(default=None, repr=False)
     warnings: tuple[str, ...] = ()
+    source_text: SourceText | None = field(default=None, repr=False)
 
     @property
     def num_vertices(self) -> int:

@@ -5,7 +5,12 @@ into a PoseGraph; ``list_datasets()`` lists what is bundled (with
 ``include_gtsam=True`` also the pose graphs among the example files of the
 GTSAM wheel, ``gtsam/Data``).  A name is looked up in this order:
 
-1. an existing file path (anything with a ``/`` or an extension that exists);
+0. ``-``: standard input (returned as it is; ``load("-")`` reads ``sys.stdin.buffer``,
+   labelled ``<stdin>``), never a dataset name;
+1. an existing path: a regular file, or anything else that exists (a directory,
+   ``/dev/null``, a FIFO) unless it is also a dataset name, so that reading it says
+   "is a directory" or "not a regular file" (``posegraph.io.text``) instead of
+   "no such file or dataset";
 2. a bundled dataset, with or without ``.g2o`` (``sphere2500``, ``sphere2500.g2o``);
 3. ``gtsam:NAME``, or a NAME that is not bundled: ``gtsam/Data/NAME`` with the
    extensions GTSAM's ``findExampleDataFile`` tries (``""``, ``.g2o``, ``.txt``,
@@ -28,6 +33,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..graph import PoseGraph
+from .text import STDIN
 
 __all__ = ["Dataset", "DATASETS", "data_dir", "gtsam_data_dir", "resolve", "list_datasets", "load", "info"]
 
@@ -170,9 +176,11 @@ def resolve(name_or_path: str | os.PathLike) -> Path:
     """The file of a dataset name or path (see the module notes); InputError if there is none."""
     text = os.fspath(name_or_path)
     path = Path(text)
-    if path.is_file():
+    if text == STDIN or path.is_file():  # is_file: os.stat, which never opens (nor blocks on) a FIFO
         return path
     key = text[:-4] if text.endswith(".g2o") else text
+    if key not in DATASETS and os.path.lexists(text):  # a directory, a device, a FIFO, a dangling link
+        return path
     if key in DATASETS:
         bundled = DATASETS[key].path
         if bundled.is_file():
@@ -241,9 +249,11 @@ def list_datasets(include_gtsam: bool = False) -> list[Dataset]:
 
 
 def load(name_or_path: str | os.PathLike, **kwargs) -> PoseGraph:
-    """Read a dataset by name or path into a PoseGraph (keywords go to ``read_g2o``)."""
+    """Read a dataset by name or path (``-``: standard input) into a PoseGraph (keywords go to ``read_g2o``)."""
     from .g2o import read_g2o
 
-    path = resolve(name_or_path)
     label = os.fspath(name_or_path)
-    return read_g2o(path, name=kwargs.pop("name", label if not Path(label).is_file() else str(path)), **kwargs)
+    if label == STDIN:
+        return read_g2o(STDIN, name=kwargs.pop("name", "<stdin>"), **kwargs)
+    path = resolve(name_or_path)
+    return read_g2o(path, name=kwargs.pop("name", label if not os.path.lexists(label) else str(path)), **kwargs)

@@ -25,17 +25,20 @@ information block is scaled.  The measurement of an edge ``i j`` is
 the graph it is stored in the sheet's order ``[rho, phi]`` (3D) or
 ``[x, y, theta]`` (2D), see ``posegraph.graph``.
 
-Everything else is kept: comments, FIX lines and lines with any other tag
-(landmarks, parameters, ...) go to ``PoseGraph.extra`` verbatim with their
-line numbers and are written back in place; lines with other tags are also
-named in a warning.  Blank lines are not kept.  CRLF and CR line ends, tabs,
-a UTF-8 byte-order mark and gzip-compressed files are accepted; the writer
-writes LF and single spaces.
+Everything else is kept: comments, blank lines, FIX lines and lines with any
+other tag (landmarks, parameters, ...) go to ``PoseGraph.extra`` as written
+(without their line ends) with their line numbers and are written back in
+place; lines with other tags are also named in a warning.  CRLF and CR line
+ends (mixed, too), tabs, a UTF-8 byte-order mark and gzip-compressed files are
+accepted.  The text itself is kept as well (``PoseGraph.source_text``: the
+text, its line offsets and the ids each line names), for the writer.
 
 Every malformed line raises :class:`posegraph.errors.InputError` naming the
 file, the line and the reason: wrong field count, a field that is not a
-number, NaN or infinity, an id that is not a non-negative integer, an
-information matrix that is not symmetric positive definite, a quaternion far
+number, NaN or infinity, an id that is not a non-negative integer or is
+2^53 or more ("id too large": ids are read as doubles, exact below 2^53), an
+information matrix that is not symmetric positive definite or has an entry
+above 1e30 (``posegraph.graph.model.INFORMATION_MAX``), a quaternion far
 from unit norm, a duplicate vertex id, an edge from a vertex to itself, a FIX
 of an unknown vertex, 2D and 3D tags in one file, a file with no vertices or
 edges.  Edges to vertices without a VERTEX line (``missing=``):
@@ -66,11 +69,29 @@ rotation first.  Ids may be written as integral floats (``7.0`` is read as 7).
 
 The reader groups lines by tag and converts each group with one
 ``numpy.loadtxt`` call; the line at fault is looked for only on the error path.
-The writer writes ``repr`` of every float (the shortest string that reads
-back to the same double, at most 17 significant digits): an unchanged vertex
-or edge is written with the numbers read, so read -> write -> read is
-bit-exact; it writes to a temporary file in the target directory and renames
-it, so a failure leaves nothing half-written behind.
+
+The writer copies every line it does not change from the text read, byte for
+byte: edges, FIX lines, comments, unknown tags, blank lines, tabs and runs of
+blanks, each line's own line end (LF, CRLF, CR), the byte-order mark.  A
+vertex line is copied when the vertex's pose is the one its numbers give (so
+an unmoved vertex keeps its line), an edge line when its measurement, its
+information and both vertex ids are the ones read, a kept line when its text
+is unchanged; the record of each vertex and edge (``vertex_lines``,
+``vertex_tags``, ``vertex_params`` and the edge ones) must travel with it, or
+be dropped.  Everything else (moved poses, edges changed by the caller with
+``dataclasses.replace``, renumbered ids, a FIX line that no longer says what
+``PoseGraph.fixed`` says, vertices composed from the edges, added lines) is
+written from the arrays, single-spaced, every float as ``repr`` (the shortest
+string that reads back to the same double, at most 17 significant digits), in
+place of the line it replaces and with that line's line end (a new line gets
+the file's first line end).  Lines the graph no longer holds (edges removed
+together with their records) are left out.  The output ends with a line end
+exactly when the input did.  So writing a graph back unchanged gives the bytes
+read (a gzip file is compressed anew), ``optimize`` changes VERTEX lines only,
+and read -> write -> read is bit-exact.  A graph built in memory (no
+``source_text``) is written with LF line ends.  ``write_g2o`` writes to a
+temporary file in the target directory and renames it, so a failure leaves
+nothing half-written behind.
 """
 
 from __future__ import annotations
@@ -87,16 +108,18 @@ import numpy as np
 
 from ..errors import InputError, warn
 from ..graph import PoseGraph, compose_from_edges, connected_components
+from ..graph.model import SourceText, information_problem
 from ..lie import rotations as rot
 from ..lie.charts import swap_matrix
 from .atomic import write_bytes
-from .text import Source, load_text, split_lines
+from .text import Source, line_starts, load_text, split_lines
 
 __all__ = ["read_g2o", "parse_g2o", "write_g2o", "format_g2o", "TAGS", "QUAT_SILENT", "QUAT_MAX"]
 
 
 QUAT_SILENT = 1e-5  # |norm - 1| up to this: normalised without a word (rounding in the file)
 QUAT_MAX = 1e-2  # beyond this: refused; in between: normalised with a warning
+ID_LIMIT = 2**53  # ids are read as doubles: every integer below this is exact
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?|nan|inf|infinity)\Z", re.I | re.A)
 
 
@@ -217,6 +240,7 @@ def parse_g2o(text: str, *, name: str = "<string>", missing: str = "auto") -> Po
         line, reason = min(problems)
         raise InputError(name, line + 1, reason)
 
+    source_text = _source_text(text, lines, v_k, vid, e_k, ei_id, ej_id)
     n_read = vid.size
     composed: tuple[int, ...] = ()
     if unknown.size:
@@ -238,7 +262,7 @@ def parse_g2o(text: str, *, name: str = "<string>", missing: str = "auto") -> Po
     if labels.size and labels.max() > 0:
         notes.append(_components_note(labels, vid, fixed))
     if others:
-        first = min(k for k in extra_k if plines[k].split(None, 1)[0] in others)
+        first = min(k for k in extra_k if (plines[k].split(None, 1) or [""])[0] in others)
         notes.append(
             f"kept {sum(others.values())} lines with tags this toolkit does not optimise "
             f"({_tag_list(others)}; first at line {first + 1}); they are written back verbatim"
@@ -264,7 +288,17 @@ def parse_g2o(text: str, *, name: str = "<string>", missing: str = "auto") -> Po
         edge_tags=e_tag,
         edge_params=e_params,
         warnings=tuple(f"{name}: {note}" for note in notes),
+        source_text=source_text,
     )
+
+
+def _source_text(text, lines, v_k, vid, e_k, ei_id, ej_id) -> SourceText:
+    """The text with its line offsets and the ids each vertex and edge line names, for the writer."""
+    ids = np.full((len(lines), 2), -1, dtype=np.int64)
+    ids[v_k, 0] = vid
+    ids[e_k, 0] = ei_id
+    ids[e_k, 1] = ej_id
+    return SourceText(text, line_starts(text, lines), ids)
 
 
 def _classify(plines: list[str]) -> tuple[dict[str, list[int]], list[int], list[int], Counter]:
@@ -281,9 +315,7 @@ def _classify(plines: list[str]) -> tuple[dict[str, list[int]], list[int], list[
     fix, extra, others, resort = [], [], Counter(), set()
     for k in slow:
         s = plines[k].strip()
-        if not s:
-            continue
-        if s[0] == "#":
+        if not s or s[0] == "#":  # blank lines and comments
             extra.append(k)
             continue
         tag = s.split(None, 1)[0]
@@ -335,7 +367,7 @@ def _parse_groups(name: str, groups, present, plines) -> dict[str, np.ndarray]:
 
 
 def _ids_ok(ids: np.ndarray) -> bool:
-    return bool(np.all((ids >= 0) & (ids < 2.0**53) & (ids == np.floor(ids))))
+    return bool(np.all((ids >= 0) & (ids < ID_LIMIT) & (ids == np.floor(ids))))
 
 
 def _parse_group(name: str, tag: Tag, ks: list[int], plines: list[str]) -> np.ndarray:
@@ -379,7 +411,9 @@ def _parse_slow(name: str, tag: Tag, ks: list[int], rows: list[str]) -> np.ndarr
                 raise InputError(name, k + 1, f"{tag.name} field {c + 1} ({_show(toks[c])}) is not finite")
         for c in range(tag.ids):
             v = vals[c]
-            if not (0 <= v < 2.0**53 and v == math.floor(v)):
+            if v >= ID_LIMIT:
+                raise InputError(name, k + 1, f"{tag.name} field {c + 1} ({_show(toks[c])}): {_ID_TOO_LARGE}")
+            if not (0 <= v and v == math.floor(v)):
                 raise InputError(
                     name,
                     k + 1,
@@ -387,6 +421,9 @@ def _parse_slow(name: str, tag: Tag, ks: list[int], rows: list[str]) -> np.ndarr
                 )
         out[r] = vals
     return out
+
+
+_ID_TOO_LARGE = "id too large (limit 2^53 = 9007199254740992: ids are read as doubles, exact below it)"
 
 
 def _show(tok: str) -> str:
@@ -510,27 +547,18 @@ def _check_quaternions(v_k, v_norm, e_k, e_norm, problems, notes) -> None:
 
 
 def _check_information(e_k, e_tag, upper, information, problems) -> None:
-    if not information.shape[0]:
+    """The first edge whose information is not usable (``posegraph.graph.model.information_problem``)."""
+    found = information_problem(information, symmetric=True)
+    if found is None:
         return
-    try:
-        np.linalg.cholesky(information)
-        return
-    except np.linalg.LinAlgError:
-        pass
-    for r in range(information.shape[0]):  # error path only
-        try:
-            np.linalg.cholesky(information[r])
-        except np.linalg.LinAlgError:
-            low = np.linalg.eigvalsh(information[r]).min()
-            reason = f"information matrix is not symmetric positive definite (smallest eigenvalue {low:.3g})"
-            u = upper[r]
-            if information.shape[-1] == 3 and u[0] and u[2] and u[3] and not (u[1] or u[4] or u[5]):
-                reason += (
-                    "; the numbers look like TORO's order (xx xy yy tt xt yt), but this tag is read "
-                    "in g2o's order (xx xy xt yy yt tt), as gtsam.readG2o reads it"
-                )
-            problems.append((e_k[r], f"{e_tag[r]}: {reason}"))
-            return
+    r, reason = found
+    u = upper[r]
+    if "definite" in reason and information.shape[-1] == 3 and u[0] and u[2] and u[3] and not (u[1] or u[4] or u[5]):
+        reason += (
+            "; the numbers look like TORO's order (xx xy yy tt xt yt), but this tag is read "
+            "in g2o's order (xx xy xt yy yt tt), as gtsam.readG2o reads it"
+        )
+    problems.append((e_k[r], f"{e_tag[r]}: {reason}"))
 
 
 def _check_duplicates(v_k, vid, problems) -> None:
@@ -582,6 +610,8 @@ def _parse_fix(fix_k: list[int], plines: list[str], vid: np.ndarray, problems) -
         for tok in toks:
             if not (tok.isascii() and tok.isdigit()):
                 problems.append((k, f"FIX field {_show(tok)} is not a vertex id (a non-negative integer)"))
+            elif len(tok.lstrip("0")) > 16 or int(tok) >= ID_LIMIT:
+                problems.append((k, f"FIX field {_show(tok)}: {_ID_TOO_LARGE}"))
             elif int(tok) not in index:
                 problems.append((k, f"FIX refers to vertex {int(tok)}, which is not in the graph"))
             else:
@@ -616,10 +646,46 @@ def _components_note(labels: np.ndarray, vid: np.ndarray, fixed: tuple[int, ...]
 
 
 def format_g2o(graph: PoseGraph) -> str:
-    """The g2o text of a graph: unchanged vertices and edges with the numbers read, others
-    derived from the arrays, every float as ``repr``; extra lines verbatim, in file order."""
+    """The g2o text of a graph (see the module notes): every line it can copy from the text read,
+    byte for byte; the others written from the arrays, every float as ``repr``; in file order."""
+    _check_finite(graph)
     dim = graph.dim
     n, m = graph.num_vertices, graph.num_edges
+    src = graph.source_text if isinstance(graph.source_text, SourceText) else None
+    vtags = _valid_tags(graph.vertex_tags, n, dim, vertex=True)
+    etags = _valid_tags(graph.edge_tags, m, dim, vertex=False)
+    vparams, vsame = _vertex_params(graph, vtags)
+    eparams, esame = _edge_params(graph, etags)
+    ids = np.asarray(graph.ids, dtype=np.int64)
+    a, b = ids[graph.edge_i], ids[graph.edge_j]
+    extra = _extra_lines(graph)
+
+    vk, ek = _lines(graph.vertex_lines, n), _lines(graph.edge_lines, m)
+    xk = np.array([line for line, _ in extra], dtype=float)
+    homes = [_homes(src, k) for k in (vk, ek, xk)]
+    copy = np.concatenate(
+        [
+            _copyable(src, homes[0], np.stack([ids, np.full(n, -1)], axis=1), vsame),
+            _copyable(src, homes[1], np.stack([a, b], axis=1), esame),
+            _copyable_extra(src, homes[2], extra),
+        ]
+    )
+    texts: list[str | None] = [None] * copy.size
+    for v in np.flatnonzero(copy[:n] < 0).tolist():
+        tag = str(vtags[v])
+        texts[v] = f"{tag} {ids[v]} " + " ".join(map(repr, vparams[v, : TAGS[tag].npose].tolist()))
+    width = _POSE_WIDTH[dim]
+    for e in np.flatnonzero(copy[n : n + m] < 0).tolist():
+        tag = str(etags[e])
+        row = eparams[e].tolist()
+        texts[n + e] = f"{tag} {a[e]} {b[e]} " + " ".join(map(repr, row[: TAGS[tag].npose] + row[width:]))
+    for x in np.flatnonzero(copy[n + m :] < 0).tolist():
+        texts[n + m + x] = extra[x][1]
+    order = _file_order(vk, ek, xk)
+    return _assemble(src, order, copy, np.concatenate(homes), texts)
+
+
+def _check_finite(graph: PoseGraph) -> None:
     for what, arr, ids in (
         ("pose", graph.poses, graph.ids),
         ("measurement", graph.measured, None),
@@ -629,30 +695,41 @@ def format_g2o(graph: PoseGraph) -> str:
         if bad.any():
             where = f"vertex id {ids[np.argmax(bad)]}" if ids is not None else f"edge {np.argmax(bad)}"
             raise ValueError(f"cannot write a non-finite {what} ({where})")
-    vtags = _valid_tags(graph.vertex_tags, n, dim, vertex=True)
-    etags = _valid_tags(graph.edge_tags, m, dim, vertex=False)
-    vparams = _vertex_params(graph, vtags)
-    eparams = _edge_params(graph, etags)
 
-    texts: list[str] = []
-    ids = np.asarray(graph.ids).tolist()
-    for tag, vid, row in zip(vtags.tolist(), ids, vparams.tolist()):
-        texts.append(f"{tag} {vid} " + " ".join(map(repr, row[: TAGS[tag].npose])))
-    width = _POSE_WIDTH[dim]
-    for tag, a, b, row in zip(
-        etags.tolist(),
-        np.asarray(graph.ids)[graph.edge_i].tolist(),
-        np.asarray(graph.ids)[graph.edge_j].tolist(),
-        eparams.tolist(),
-    ):
-        spec = TAGS[tag]
-        texts.append(f"{tag} {a} {b} " + " ".join(map(repr, row[: spec.npose] + row[width:])))
-    extra = _extra_lines(graph)
-    texts.extend(text for _, text in extra)
 
-    vk = _lines(graph.vertex_lines, n)
-    ek = _lines(graph.edge_lines, m)
-    xk = np.array([line for line, _ in extra], dtype=float)
+def _homes(src: SourceText | None, lines: np.ndarray) -> np.ndarray:
+    """0-based index of the source line each 1-based line number names, -1 where none."""
+    if src is None or not lines.size:
+        return np.full(lines.shape, -1, dtype=np.intp)
+    k = lines - 1
+    ok = (k == np.floor(k)) & (k >= 0) & (k < src.num_lines)
+    return np.where(ok, k, -1).astype(np.intp)
+
+
+def _copyable(src: SourceText | None, homes: np.ndarray, ids: np.ndarray, same: np.ndarray) -> np.ndarray:
+    """The source line to copy for each vertex or edge, -1 where it must be written from the arrays:
+    copied when its numbers are the ones read and its home line names the same ids."""
+    if src is None or not homes.size:
+        return np.full(homes.shape, -1, dtype=np.intp)
+    read = src.ids[np.maximum(homes, 0)]
+    return np.where((homes >= 0) & same & (read == ids).all(axis=1), homes, -1)
+
+
+def _copyable_extra(src: SourceText | None, homes: np.ndarray, extra: list[tuple[float, str]]) -> np.ndarray:
+    """The source line to copy for each kept line: its home line when the text is still the one read."""
+    out = np.full(len(extra), -1, dtype=np.intp)
+    if src is None:
+        return out
+    for x in np.flatnonzero(homes >= 0).tolist():
+        if src.line(homes[x]).rstrip("\r\n") == extra[x][1]:
+            out[x] = homes[x]
+    return out
+
+
+def _file_order(vk: np.ndarray, ek: np.ndarray, xk: np.ndarray) -> np.ndarray:
+    """The order of the items [vertices, edges, kept lines] in the file: by line number; vertices
+    without one after the last read vertex (or before the first edge), edges without one at the end."""
+    vk, ek = vk.copy(), ek.copy()
     known = np.concatenate([vk[vk > 0], ek[ek > 0], xk[xk > 0]])
     if (vk <= 0).any():
         if (vk > 0).any():
@@ -662,9 +739,51 @@ def format_g2o(graph: PoseGraph) -> str:
     if (ek <= 0).any():
         ek[ek <= 0] = (known.max() if known.size else 0.0) + 0.5
     keys = np.concatenate([vk, ek, xk])
-    kind = np.concatenate([np.zeros(n), np.ones(m), np.full(len(extra), 2.0)])
-    order = np.lexsort((np.arange(keys.size), kind, keys))
-    return "".join(texts[i] + "\n" for i in order.tolist())
+    kind = np.concatenate([np.zeros(vk.size), np.ones(ek.size), np.full(xk.size, 2.0)])
+    return np.lexsort((np.arange(keys.size), kind, keys))
+
+
+def _assemble(
+    src: SourceText | None, order: np.ndarray, copy: np.ndarray, homes: np.ndarray, texts: list[str | None]
+) -> str:
+    """The file: runs of consecutive copied lines as one slice of the source text, the other items
+    with the line end of their home line (the source's first line end for new lines; LF without a source).
+    The output ends with a line end exactly when the source did."""
+    if src is None:
+        return "".join(texts[i] + "\n" for i in order.tolist())
+    last = src.num_lines - 1
+    default = src.line_end
+    r = copy[order]
+    follows = np.zeros(r.size, dtype=bool)
+    follows[1:] = (r[:-1] >= 0) & (r[1:] == r[:-1] + 1)
+    heads = np.flatnonzero(~follows)
+    tails = np.append(heads[1:], r.size) - 1
+    pieces = [src.text[: src.starts[0]]]
+    text, starts = src.text, src.starts
+    end = ""
+    for h, t in zip(heads.tolist(), tails.tolist()):
+        if r[h] >= 0:
+            pieces.append(text[starts[r[h]] : starts[r[t] + 1]])
+            end = _line_end(src, int(r[t]))
+            if r[t] == last and not src.ends_with_line_end:
+                pieces.append(default)
+                end = default
+        else:
+            item = int(order[h])
+            home = int(homes[item])
+            end = _line_end(src, home) if home >= 0 else default
+            pieces.append(texts[item] + (end or default))
+            end = end or default
+    out = "".join(pieces)
+    if not src.ends_with_line_end and end:
+        out = out[: -len(end)]
+    return out
+
+
+def _line_end(src: SourceText, k: int) -> str:
+    """The line end of source line k as read ("" for a last line without one)."""
+    line = src.line(k)
+    return line[len(line.rstrip("\r\n")) :]
 
 
 def encode_g2o(graph: PoseGraph, compress: bool = False) -> bytes:
@@ -688,36 +807,43 @@ def _valid_tags(tags, count: int, dim: int, vertex: bool) -> np.ndarray:
     return np.where(np.isin(tags, valid), tags, default)
 
 
-def _vertex_params(graph: PoseGraph, tags: np.ndarray) -> np.ndarray:
-    """Parameters to write: the ones read where the pose is unchanged, else derived."""
+def _read_tags(tags, given) -> np.ndarray:
+    """Where the tags to write are the ones read (a replaced or missing tag is not)."""
+    if given is None or len(given) != len(tags):
+        return np.zeros(len(tags), dtype=bool)
+    return tags == np.asarray(given, dtype="<U15")
+
+
+def _vertex_params(graph: PoseGraph, tags: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(parameters to write, unchanged (n,)): the ones read where the pose is unchanged, else derived."""
     dim, width = graph.dim, _POSE_WIDTH[graph.dim]
     raw = graph.vertex_params
     if raw is None or raw.shape != (graph.num_vertices, width) or graph.vertex_tags is None:
-        return poses_to_params(tags, graph.poses, dim)
-    same = _unchanged_poses(tags, raw, graph.poses, dim)
+        return poses_to_params(tags, graph.poses, dim), np.zeros(graph.num_vertices, dtype=bool)
+    same = _unchanged_poses(tags, raw, graph.poses, dim) & _read_tags(tags, graph.vertex_tags)
     out = np.array(raw, dtype=float)
     if not same.all():
         out[~same] = poses_to_params(tags[~same], graph.poses[~same], dim)
-    return out
+    return out, same
 
 
-def _edge_params(graph: PoseGraph, tags: np.ndarray) -> np.ndarray:
+def _edge_params(graph: PoseGraph, tags: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(parameters to write, unchanged (m,)): measurement and information as read where unchanged."""
     dim, width = graph.dim, _POSE_WIDTH[graph.dim]
     ninfo = 21 if dim == 3 else 6
     raw = graph.edge_params
     if raw is None or raw.shape != (graph.num_edges, width + ninfo) or graph.edge_tags is None:
-        return np.concatenate(
-            [poses_to_params(tags, graph.measured, dim), information_to_params(tags, graph.information, dim)], axis=1
-        )
+        params = [poses_to_params(tags, graph.measured, dim), information_to_params(tags, graph.information, dim)]
+        return np.concatenate(params, axis=1), np.zeros(graph.num_edges, dtype=bool)
     out = np.array(raw, dtype=float)
-    same = _unchanged_poses(tags, raw[:, :width], graph.measured, dim)
-    if not same.all():
-        out[~same, :width] = poses_to_params(tags[~same], graph.measured[~same], dim)
+    same_z = _unchanged_poses(tags, raw[:, :width], graph.measured, dim) & _read_tags(tags, graph.edge_tags)
+    if not same_z.all():
+        out[~same_z, :width] = poses_to_params(tags[~same_z], graph.measured[~same_z], dim)
     info = params_to_information(tags, raw[:, width:], dim)
-    same = (info == graph.information).all(axis=(1, 2))
-    if not same.all():
-        out[~same, width:] = information_to_params(tags[~same], graph.information[~same], dim)
-    return out
+    same_info = (info == graph.information).all(axis=(1, 2))
+    if not same_info.all():
+        out[~same_info, width:] = information_to_params(tags[~same_info], graph.information[~same_info], dim)
+    return out, same_z & same_info
 
 
 def _unchanged_poses(tags: np.ndarray, raw: np.ndarray, poses: np.ndarray, dim: int) -> np.ndarray:

@@ -13,12 +13,21 @@ Backends (one result type):
 Initialisation: ``file`` (the graph's poses), ``spanning-tree`` (edges composed
 from the gauge vertices), ``chordal`` (see ``initialise``), or ``auto``: the
 chordal guess when it costs less than the file's, else the file's; on a graph
-without loop closures, the spanning tree (which is then the optimum).  The gauge is
+without loop closures, the spanning tree (which is then the optimum).  A chordal
+guess that cannot be had (a singular system, see ``initialise``) gives way to the
+spanning tree, with a note.  The gauge is
 one fixed pose per connected component (``PoseGraph.gauge_vertices``) unless
 ``gauge`` says otherwise.  Extra factor sets (``factors``: priors,
 interpolation factors, ... over the graph's vertex indices) are optimised
 beside the edges, 3D only.  Costs are GTSAM's (``0.5 sum e^T Omega e``, or
-the robust loss), extra factors included.
+the robust loss), extra factors included; the file's cost is evaluated once and
+the same number is reported everywhere (the ``auto`` note and ``Result.file_cost``).
+
+Refused as input errors (``InputError``, naming the file and the edge's line
+when the graph was read): an information matrix that is not finite, symmetric
+and positive definite or has an entry above ``INFORMATION_MAX``
+(``posegraph.graph.model.information_problem``), and a cost that is not finite
+at the file's poses or at the start (``problem.cost_error``).
 """
 
 from __future__ import annotations
@@ -33,11 +42,12 @@ from factors import FactorSet
 from factors.loss import RobustLoss
 from posegraph.errors import InputError
 from posegraph.graph import PoseGraph
+from posegraph.graph.model import information_problem
 
 from .gtsam_backend import OPTIMIZERS
-from .initialise import chordal, spanning_tree
+from .initialise import chordal_or_tree, spanning_tree
 from .params import LMParams
-from .problem import between_factors, graph_cost
+from .problem import between_factors, cost_error, graph_cost
 from .result import TERMINATIONS, Iteration, ProgressCallback, Result
 
 BACKENDS = ("posegraph", "gtsam", "gtsam-custom")
@@ -75,32 +85,35 @@ def initial_poses(
     graph: PoseGraph, init: str = "auto", loss: RobustLoss | None = None, factors: Sequence[FactorSet] = ()
 ) -> tuple[np.ndarray, str, list[str]]:
     """(poses, the initialisation used, notes) for ``init`` in INITS."""
+    poses, used, notes, _ = _initial(graph, init, loss, factors)
+    return poses, used, notes
+
+
+def _initial(
+    graph: PoseGraph, init: str, loss: RobustLoss | None, factors: Sequence[FactorSet]
+) -> tuple[np.ndarray, str, list[str], float | None]:
+    """initial_poses, and the cost at the file's poses where it was evaluated (``auto``), else None."""
     if init not in INITS:
         raise ValueError(f"unknown initialisation {init!r}: expected one of {', '.join(INITS)}")
     gauge = graph.gauge_vertices()
     if init == "file":
-        return graph.poses, "file", []
+        return graph.poses, "file", [], None
     loops = graph.num_edges - (graph.num_vertices - len(np.unique(graph.components())))
     if init == "spanning-tree" or (init == "auto" and loops <= 0 and not factors):
         notes = (
             ["auto: no loop closures, so the edges composed along the tree are the optimum"] if init == "auto" else []
         )
-        return spanning_tree(graph, gauge), "spanning-tree", notes
-    guess = chordal(graph, gauge)
+        return spanning_tree(graph, gauge), "spanning-tree", notes, None
+    notes: list[str] = []
+    guess, used = chordal_or_tree(graph, gauge, notes)
     if init == "chordal":
-        return guess, "chordal", []
-    file_cost, chordal_cost = graph_cost(graph, None, loss, factors), graph_cost(graph, guess, loss, factors)
-    if chordal_cost < file_cost:
-        return (
-            guess,
-            "chordal",
-            [f"auto: chordal start (cost {chordal_cost:.6g}) over the file's (cost {file_cost:.6g})"],
-        )
-    return (
-        graph.poses,
-        "file",
-        [f"auto: the file's start (cost {file_cost:.6g}) over chordal (cost {chordal_cost:.6g})"],
-    )
+        return guess, used, notes, None
+    file_cost, guess_cost = graph_cost(graph, None, loss, factors), graph_cost(graph, guess, loss, factors)
+    if guess_cost < file_cost:
+        notes.append(f"auto: {used} start (cost {guess_cost:.6g}) over the file's (cost {file_cost:.6g})")
+        return guess, used, notes, file_cost
+    notes.append(f"auto: the file's start (cost {file_cost:.6g}) over {used} (cost {guess_cost:.6g})")
+    return graph.poses, "file", notes, file_cost
 
 
 def _check(graph: PoseGraph, backend: str, loss: RobustLoss | None, optimizer: str, factors) -> None:
@@ -111,6 +124,14 @@ def _check(graph: PoseGraph, backend: str, loss: RobustLoss | None, optimizer: s
     """
     if graph.num_edges == 0 and not factors:
         raise InputError(graph.source or "graph", None, "the graph has no edges: nothing to optimise")
+    bad = information_problem(graph.information)
+    if bad is not None:
+        k, reason = bad
+        lines = graph.edge_lines
+        line = int(lines[k]) if lines is not None and len(lines) == graph.num_edges and lines[k] > 0 else None
+        ids = np.asarray(graph.ids)
+        edge = f"edge {ids[graph.edge_i[k]]} -> {ids[graph.edge_j[k]]}"
+        raise InputError(graph.source or "graph", line, f"{edge}: {reason}")
     if optimizer not in OPTIMIZERS:
         raise ValueError(f"unknown optimizer {optimizer!r}: expected one of {', '.join(OPTIMIZERS)}")
     if backend == "gtsam-custom" and graph.dim != 3:
@@ -144,8 +165,12 @@ def solve(
     factors = [f for f in factors if len(f)]
     _check(graph, backend, loss, optimizer, factors)
     start = time.perf_counter()
-    poses, used, notes = initial_poses(graph, init, loss, factors)
+    poses, used, notes, file_cost = _initial(graph, init, loss, factors)
     init_time = time.perf_counter() - start
+    if file_cost is None and used != "file":  # evaluated once: before the run, so that a bad file stops it
+        file_cost = graph_cost(graph, None, loss, factors)
+    if file_cost is not None and not np.isfinite(file_cost):
+        raise cost_error(graph, None, "the file's poses", loss, factors)
     gauge = graph.gauge_vertices() if gauge is None else np.asarray(gauge, dtype=np.intp)
     try:
         if backend == "posegraph" or len(gauge) == graph.num_vertices:  # the latter: nothing to optimise
@@ -163,10 +188,11 @@ def solve(
             result = gtsam_backend.run(
                 graph.with_poses(poses), gauge, backend, optimizer, loss, params, progress, factors
             )
-    except FloatingPointError as exc:
-        raise InputError(graph.source or "graph", None, f"{exc}: check the file's poses and measurements") from None
-    # the file's cost: the start's when the start is the file's poses (no second evaluation)
-    file_cost = result.initial_cost if used == "file" else graph_cost(graph, None, loss, factors)
+    except FloatingPointError:
+        where = "the file's poses" if used == "file" else f"the {used} start"
+        raise cost_error(graph, poses, where, loss, factors) from None
+    if file_cost is None:  # the start is the file's poses: its cost is the start's (no second evaluation)
+        file_cost = result.initial_cost
     if result.final_cost >= result.initial_cost and result.termination not in ("interrupted", "nothing to optimise"):
         notes.append("the optimisation did not reduce the cost")
     return replace(

@@ -1,7 +1,8 @@
 """Initial guesses: the file's poses, a spanning tree of the edges, or the chordal relaxation.
 
-Chordal (as SE-Sync and GTSAM's ``InitializePose3`` do, but with isotropic
-weights so that it never meets an indeterminate system on a connected graph):
+Chordal (as SE-Sync and GTSAM's ``InitializePose3`` do, but with one isotropic
+rotation weight per edge, so that a connected graph never makes the rotation
+system singular; for badly scaled information see below):
 
 1. Rotations: minimise ``sum_k kappa_k |R_j - R_i Z_k|_F^2`` over unconstrained
    d x d matrices, the anchors held at their poses' rotations, a linear least
@@ -14,6 +15,20 @@ weights so that it never meets an indeterminate system on a connected graph):
    with ``L_k^T L_k`` the edge's translation information block.
 
 Both steps batch the per-edge numbers with numpy; the sparse solve is GTSAM's.
+
+Weak or very unequal information (an edge with information 1e-6 I among edges
+of 1e2 I) is valid but makes the systems badly scaled: GTSAM's Cholesky
+elimination then refuses them as indeterminate (it flags a pivot 2^12 times
+smaller than the one before it), and where the information is below double
+precision relative to the rest (1e-20 I among 1e2 I) some directions are
+numerically open.  Such a system is solved again, with a note, by QR
+elimination (``gtsam.EliminateQR``), regularised: every free vertex is pulled
+towards its pose in the file, ``PULL * s^2 |x_v - x_file|^2`` with ``s`` the
+largest coefficient of the system (``PULL = 1e-12``), so that the open
+directions stay where the file has them and the others move by about 1e-12
+relative.  Should a guess still come out non-finite, :func:`chordal_or_tree`
+composes the edges along the spanning tree instead, with a note.  The bundled
+datasets take neither path: their chordal guess is the unregularised one.
 """
 
 from __future__ import annotations
@@ -24,7 +39,9 @@ import numpy as np
 from posegraph.graph import PoseGraph, compose_from_edges
 from posegraph.lie.rotations import nearest_rotation
 
-__all__ = ["rotation_weights", "chordal", "spanning_tree"]
+__all__ = ["PULL", "rotation_weights", "chordal", "spanning_tree", "chordal_or_tree"]
+
+PULL = 1e-12  # weight of the pull towards the file's poses, relative to the largest weight (fallback only)
 
 
 def _solve_linear(
@@ -37,8 +54,13 @@ def _solve_linear(
     a_i: np.ndarray,
     a_j: np.ndarray,
     b: np.ndarray,
+    notes: list[str] | None = None,
+    what: str = "",
 ) -> np.ndarray:
-    """Least squares for x (n, dim): sum_k |a_i[k] x_i + a_j[k] x_j - b[k]|^2, with x = known where not free."""
+    """Least squares for x (n, dim): sum_k |a_i[k] x_i + a_j[k] x_j - b[k]|^2, with x = known where not free.
+
+    By GTSAM's default (Cholesky) elimination, or by QR where that finds the system indeterminate
+    (``what`` names the system in the note added to ``notes``)."""
     variable = np.full(n, -1, dtype=np.int64)
     variable[free] = np.arange(int(free.sum()))
     unit = gtsam.noiseModel.Unit.Create(b.shape[1])
@@ -56,9 +78,45 @@ def _solve_linear(
             graph.push_back(gtsam.JacobianFactor(int(vj[k]), a_j[k], b[k], unit))
     x = known.copy()
     if free.any():
-        solution = graph.optimize(gtsam.Ordering.ColamdGaussianFactorGraph(graph))
+        ordering = gtsam.Ordering.ColamdGaussianFactorGraph(graph)
+        try:
+            solution = graph.optimize(ordering)
+        except RuntimeError as exc:  # GTSAM's IndeterminantLinearSystemException
+            if "ndetermina" not in str(exc):
+                raise
+            solution = _solve_regularised(graph, ordering, variable, free, known, max(_scale(a_i), _scale(a_j)))
+            if notes is not None:
+                notes.append(
+                    f"chordal: the {what} system is badly scaled for Cholesky elimination (weak or very unequal "
+                    f"information); solved by QR elimination with every free pose pulled towards the file's "
+                    f"with weight {PULL:g} of the largest (directions the information leaves numerically open "
+                    "stay where the file has them)"
+                )
         x[free] = solution.vector().reshape(-1, dim)
     return x
+
+
+def _scale(a: np.ndarray) -> float:
+    return float(np.abs(a).max()) if a.size else 1.0
+
+
+def _solve_regularised(
+    graph: gtsam.GaussianFactorGraph,
+    ordering: gtsam.Ordering,
+    variable: np.ndarray,
+    free: np.ndarray,
+    known: np.ndarray,
+    scale: float,
+) -> gtsam.VectorValues:
+    """The system with a pull ``|s (x_v - known_v)|^2`` on every free variable, s = sqrt(PULL) * scale
+    (scale: the largest coefficient), solved by QR elimination; the pulls are added to ``graph``."""
+    s = np.sqrt(PULL) * (scale if np.isfinite(scale) and scale > 0 else 1.0)
+    dim = known.shape[1]
+    unit = gtsam.noiseModel.Unit.Create(dim)
+    eye = s * np.eye(dim)
+    for v in np.flatnonzero(free).tolist():  # into the caller's graph, built for this one solve
+        graph.push_back(gtsam.JacobianFactor(int(variable[v]), eye, s * known[v], unit))
+    return graph.optimize(ordering, gtsam.EliminateQR)
 
 
 def rotation_weights(graph: PoseGraph) -> np.ndarray:
@@ -69,8 +127,11 @@ def rotation_weights(graph: PoseGraph) -> np.ndarray:
     return dof / (2.0 * np.trace(np.linalg.inv(rot), axis1=1, axis2=2))
 
 
-def chordal(graph: PoseGraph, anchors: np.ndarray | None = None) -> np.ndarray:
-    """Chordal initial poses (n, d+1, d+1); the anchors (default: the fixed poses, else the first) keep theirs."""
+def chordal(graph: PoseGraph, anchors: np.ndarray | None = None, notes: list[str] | None = None) -> np.ndarray:
+    """Chordal initial poses (n, d+1, d+1); the anchors (default: the fixed poses, else the first) keep theirs.
+
+    A system solved by QR instead of Cholesky adds a note to ``notes`` (see the module notes); the
+    poses may be non-finite when a system is singular (:func:`chordal_or_tree` checks)."""
     d = graph.dim
     n = graph.num_vertices
     free = np.ones(n, dtype=bool)
@@ -85,16 +146,19 @@ def chordal(graph: PoseGraph, anchors: np.ndarray | None = None) -> np.ndarray:
     a_i = -w * np.einsum("ab,kcd->kadbc", eye_d, z_rot).reshape(-1, d * d, d * d)
     a_j = w * np.broadcast_to(np.eye(d * d), a_i.shape)
     known = graph.poses[:, :d, :d].reshape(n, d * d)
-    r = _solve_linear(n, d * d, free, known, i, j, a_i, np.ascontiguousarray(a_j), np.zeros((len(i), d * d)))
+    r = _solve_linear(
+        n, d * d, free, known, i, j, a_i, np.ascontiguousarray(a_j), np.zeros((len(i), d * d)), notes, "rotation"
+    )
+    if not np.isfinite(r).all():
+        return np.full_like(graph.poses, np.nan)
     rotations = nearest_rotation(r.reshape(n, d, d))
     rotations[~free] = graph.poses[~free, :d, :d]
 
     trans_info = graph.information[:, :d, :d]
     l = np.swapaxes(np.linalg.cholesky(trans_info), 1, 2)  # L^T L = Omega_tt
     lr = l @ np.swapaxes(rotations[i], 1, 2)  # L R_i^T
-    t = _solve_linear(
-        n, d, free, graph.poses[:, :d, d].copy(), i, j, -lr, lr, np.einsum("kab,kb->ka", l, graph.measured[:, :d, d])
-    )
+    z_t = np.einsum("kab,kb->ka", l, graph.measured[:, :d, d])
+    t = _solve_linear(n, d, free, graph.poses[:, :d, d].copy(), i, j, -lr, lr, z_t, notes, "translation")
     poses = np.zeros_like(graph.poses)
     poses[:, :d, :d] = rotations
     poses[:, :d, d] = t
@@ -119,3 +183,17 @@ def spanning_tree(graph: PoseGraph, gauge: np.ndarray) -> np.ndarray:
     out = tree[position]
     out[gauge] = graph.poses[gauge]
     return out
+
+
+def chordal_or_tree(graph: PoseGraph, gauge: np.ndarray, notes: list[str]) -> tuple[np.ndarray, str]:
+    """(poses, "chordal") when the chordal guess is finite, else (the spanning tree, "spanning-tree"),
+    with a note in ``notes`` for every way round taken."""
+    try:
+        guess = chordal(graph, gauge, notes)
+        if np.isfinite(guess).all():
+            return guess, "chordal"
+        reason = "a singular system: some vertex is held by numerically zero information only"
+    except (RuntimeError, np.linalg.LinAlgError) as exc:
+        reason = " ".join(str(exc).split())[:120]
+    notes.append(f"chordal initialisation failed ({reason}); the edges composed along a spanning tree instead")
+    return spanning_tree(graph, gauge), "spanning-tree"

@@ -1,7 +1,9 @@
 """The least-squares problem of a pose graph: its edges as the sheet's factors, and its cost.
 
 Costs are GTSAM's: ``0.5 sum e^T Omega e`` (or the robust loss), the graph's
-edges plus any extra factor sets over the same vertex indices.
+edges plus any extra factor sets over the same vertex indices.  A cost that is
+not finite (an overflow: a pose or measurement far too large for its
+information) is an input error naming the edge to blame (:func:`cost_error`).
 """
 
 from __future__ import annotations
@@ -12,9 +14,10 @@ import numpy as np
 
 from factors import BetweenFactors, FactorSet
 from factors.loss import RobustLoss
+from posegraph.errors import InputError
 from posegraph.graph import PoseGraph
 
-__all__ = ["between_factors", "graph_cost"]
+__all__ = ["between_factors", "graph_cost", "edge_costs", "cost_error"]
 
 
 def between_factors(graph: PoseGraph, loss: RobustLoss | None = None) -> BetweenFactors:
@@ -38,3 +41,45 @@ def graph_cost(
 
     edges, values = to_gtsam(graph.with_poses(poses), loss=loss)
     return float(edges.error(values))
+
+
+def edge_costs(graph: PoseGraph, poses: np.ndarray | None = None, loss: RobustLoss | None = None) -> np.ndarray:
+    """The cost of each edge (m,) at ``poses`` (default: the graph's), GTSAM's convention."""
+    poses = graph.poses if poses is None else poses
+    with np.errstate(all="ignore"):
+        if graph.dim == 3:
+            return between_factors(graph, loss).costs(poses)
+        from posegraph.bridge import to_gtsam
+
+        edges, values = to_gtsam(graph.with_poses(poses), loss=loss)
+        return np.array([edges.at(k).error(values) for k in range(edges.size())])
+
+
+def cost_error(
+    graph: PoseGraph,
+    poses: np.ndarray | None,
+    where: str,
+    loss: RobustLoss | None = None,
+    factors: Sequence[FactorSet] = (),
+) -> InputError:
+    """The InputError for a cost that is not finite at ``poses`` (``where``: "the file's poses", ...),
+    naming the first edge whose own cost is not finite (file:line when the graph was read), else the
+    extra factors, else the largest edge (the sum overflowed)."""
+    costs = edge_costs(graph, poses, loss)
+    bad = np.flatnonzero(~np.isfinite(costs))
+    source = graph.source or "graph"
+    if not bad.size and factors:
+        with np.errstate(all="ignore"):
+            if not np.isfinite(sum(f.cost(graph.poses if poses is None else poses) for f in factors)):
+                return InputError(source, None, f"the extra factors' cost at {where} is not finite")
+    k = int(bad[0]) if bad.size else int(np.argmax(costs))
+    lines = graph.edge_lines
+    line = int(lines[k]) if lines is not None and len(lines) == graph.num_edges and lines[k] > 0 else None
+    ids = np.asarray(graph.ids)
+    what = "is not finite" if bad.size else f"({costs[k]:.3g}) makes the total overflow"
+    return InputError(
+        source,
+        line,
+        f"the cost of edge {ids[graph.edge_i[k]]} -> {ids[graph.edge_j[k]]} at {where} {what}: "
+        "a pose or measurement too large for its information",
+    )
