@@ -102,19 +102,24 @@ def test_list_datasets() -> None:
 
 
 def test_every_gtsam_example_loads_or_is_refused_clearly() -> None:
+    """Strict: the TORO-order .graph files are refused, as by gtsam.readG2o; the default (clip) reads
+    them with a warning that names TORO's order."""
     loaded = refused = 0
     for entry in datasets.list_datasets(include_gtsam=True):
         if not entry.name.startswith("gtsam:"):
             continue
         try:
-            graph = quiet(datasets.load, entry.name)
+            graph = quiet(datasets.load, entry.name, information="strict")
         except InputError as err:
             assert "\n" not in str(err) and str(err).startswith(entry.name)
             refused += 1
+            if "TORO" in str(err):
+                with pytest.warns(InputWarning, match="TORO's order"):
+                    assert datasets.load(entry.name).repaired.size
         else:
             assert graph.dim == entry.dim
             loaded += 1
-    assert loaded >= 20 and refused >= 3  # the TORO-order .graph files are refused, as by gtsam.readG2o
+    assert loaded >= 20 and refused >= 3
 
 
 def test_gtsam_sphere2500_toro_file_is_the_same_graph_as_the_g2o_one() -> None:

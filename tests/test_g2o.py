@@ -335,7 +335,7 @@ BAD_CASES = {
     "comma decimal": (replace_line(TEXT3, 4, field(line(TEXT3, 4), 4, "0,5")), 4, "is not a number"),
     "inline comment": (replace_line(TEXT3, 4, line(TEXT3, 4) + " # note"), 4, "found 10"),
     "extra field": (replace_line(TEXT3, 9, line(TEXT3, 9) + " 1.0"), 9, "found 31"),
-    "bad matrix": (replace_line(TEXT3, 10, field(line(TEXT3, 10), 10, "-5.0")), 10, "not symmetric positive definite"),
+    "bad matrix": (replace_line(TEXT3, 10, field(line(TEXT3, 10), 10, "-5.0")), 10, "not positive definite"),
     "zero information": (
         replace_line(TEXT3, 8, " ".join(E3.split(" ")[:10] + ["0"] * 21)),
         8,
@@ -389,11 +389,23 @@ def test_malformed_file_gives_one_clear_line(case: str, tmp_path: Path) -> None:
     path = tmp_path / "bad.g2o"
     path.write_bytes(text.encode())
     with pytest.raises(InputError) as info:
-        read_g2o(path)
+        read_g2o(path, information="strict")  # strict: what the default (clip) repairs is refused too
     err = info.value
     assert err.path == str(path) and err.line == number
     assert re.search(reason, err.reason), err.reason
     assert str(err) == f"{path}:{number}: {err.reason}" and "\n" not in str(err)
+
+
+@pytest.mark.parametrize("case", ["bad matrix", "TORO 2D order"])
+def test_matrices_that_are_not_positive_definite_are_read_by_clip_with_a_warning(case: str) -> None:
+    text, number, reason = BAD_CASES[case]
+    with pytest.warns(InputWarning) as caught:
+        graph = parse_g2o(text, name="bad.g2o")
+    [note] = [str(w.message) for w in caught if "positive definite" in str(w.message)]
+    assert note.startswith("bad.g2o: 1 of ") and f"lines {number})" in note and "repaired by clip" in note
+    assert re.search(reason, note) or case == "bad matrix"
+    assert graph.repaired.tolist() == [int(np.flatnonzero(graph.edge_lines == number)[0])]
+    assert np.linalg.eigvalsh(graph.information).min() > 0
 
 
 @pytest.mark.parametrize(

@@ -26,12 +26,12 @@ def test_clip_raises_each_low_eigenvalue_to_the_floor_and_keeps_the_eigenvectors
     out = inf.clip(info)
     lam, vec = np.linalg.eigh(info)
     floor = inf.FLOOR * lam[:, -1]
-    for r in range(len(info)):  # the rule, eigenpair by eigenpair: out v = max(lambda, floor) v
+    broken = lam[:, 0] <= 0  # these random matrices are far from the boundary: not definite <=> lambda_min < 0
+    for r in np.flatnonzero(broken):  # the rule, eigenpair by eigenpair: out v = max(lambda, floor) v
         scale = np.abs(lam[r]).max()  # the matrix norm: rounding is relative to it
         want = np.maximum(lam[r], floor[r])
         np.testing.assert_allclose(out[r] @ vec[r], vec[r] * want, rtol=0, atol=1e-12 * scale)
         np.testing.assert_allclose(out[r], out[r].T, rtol=0, atol=1e-12 * scale)
-    broken = lam[:, 0] < floor
     assert np.array_equal(out[~broken], info[~broken])  # positive definite ones: untouched, bit for bit
 
 
@@ -56,11 +56,12 @@ def test_diagnosis_classes() -> None:
     info = np.stack([np.diag([1.0, 2, 3, 4, 5, 6])] * 5)
     info[1, 2, 3] = info[1, 3, 2] = 10.0  # indefinite
     info[2, 5, 5] = 0.0  # singular
-    info[3, 5, 5] = 1e-12  # nearly singular: under the floor
+    info[3, 5, 5] = 1e-12  # positive definite, however ill-conditioned (parking-garage has three): fine
     info[4] = 0.0  # no information at all
     d = inf.diagnose(info)
-    assert d.indefinite.tolist() == [1] and d.singular.tolist() == [2, 3] and d.empty.tolist() == [4]
-    assert d.broken.tolist() == [1, 2, 3] and not d.ok
+    assert d.indefinite.tolist() == [1] and d.singular.tolist() == [2] and d.empty.tolist() == [4]
+    assert d.broken.tolist() == [1, 2] and not d.ok
+    assert np.array_equal(inf.clip(info[3:4]), info[3:4])
     assert inf.diagnose(info[:1]).ok
 
 

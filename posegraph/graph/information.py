@@ -5,10 +5,12 @@ matrices indefinite, from cross terms at (z, roll) and (z, pitch)).  How a
 broken matrix is read is a choice, ``mode``, one of ``MODES``:
 
 - ``strict``: refuse the graph (``InputError``: the count, the first lines, the likely cause).
-- ``clip`` (the default): every matrix whose smallest eigenvalue is below
-  ``FLOOR * lambda_max`` is replaced by its eigen-decomposition with each such
-  eigenvalue raised to ``FLOOR * lambda_max``: the nearest symmetric matrix in
-  the Frobenius norm with that eigenvalue floor.  Other matrices are untouched.
+- ``clip`` (the default): every matrix that is not positive definite (its
+  Cholesky factorisation, LAPACK's ``potrf`` through numpy, fails) is replaced
+  by its eigen-decomposition with every eigenvalue below ``FLOOR * lambda_max``
+  raised to ``FLOOR * lambda_max``, then symmetrised: the nearest symmetric
+  matrix in the Frobenius norm with that eigenvalue floor.  Positive definite
+  matrices are untouched, bit for bit, however ill-conditioned.
 - ``block-diagonal``: every matrix loses its translation-rotation cross terms
   (SE-Sync's reading of the two diagonal blocks); a block still not positive
   definite is then clipped as above.
@@ -52,18 +54,16 @@ class Diagnosis:
     """What is wrong with a stack of information matrices (edge indices into the stack).
 
     Attributes:
-        indefinite: (a,) matrices with a negative eigenvalue below ``-FLOOR * lambda_max``.
-        singular: (b,) matrices positive semi-definite but with an eigenvalue within the floor
-            (zero or nearly: ``|lambda_min| < FLOOR * lambda_max``).
+        indefinite: (a,) broken matrices (not positive definite) with an eigenvalue below
+            ``-FLOOR * lambda_max``.
+        singular: (b,) the other broken matrices: positive semi-definite, or indefinite only by
+            rounding (``|lambda_min| <= FLOOR * lambda_max``).
         empty: (c,) matrices with no positive eigenvalue (no information at all).
-        lambda_min, lambda_max: (m,) their extreme eigenvalues.
     """
 
     indefinite: np.ndarray
     singular: np.ndarray
     empty: np.ndarray
-    lambda_min: np.ndarray
-    lambda_max: np.ndarray
 
     @property
     def broken(self) -> np.ndarray:
@@ -80,32 +80,63 @@ def _symmetric(information: np.ndarray) -> np.ndarray:
     return 0.5 * (information + np.swapaxes(information, -1, -2))
 
 
+def _surely_fine(information: np.ndarray) -> np.ndarray:
+    """(m,) True where Gershgorin's discs prove ``lambda_min >= FLOOR * lambda_max`` (no eigenvalues
+    needed: most files' matrices are diagonal or nearly)."""
+    diag = np.diagonal(information, axis1=-2, axis2=-1)
+    radius = np.abs(information).sum(axis=-1) - np.abs(diag)
+    low = (diag - radius).min(axis=-1)
+    return (low > 0) & (low >= FLOOR * (diag + radius).max(axis=-1))
+
+
+def _cholesky_fails(information: np.ndarray) -> np.ndarray:
+    """(m,) True where numpy's (LAPACK's) Cholesky factorisation fails: the matrix is not positive
+    definite as the optimiser needs it (one batched call; one call a matrix only if that fails)."""
+    try:
+        np.linalg.cholesky(information)
+        return np.zeros(len(information), dtype=bool)
+    except np.linalg.LinAlgError:
+        pass
+    fails = np.zeros(len(information), dtype=bool)
+    for r in range(len(information)):
+        try:
+            np.linalg.cholesky(information[r])
+        except np.linalg.LinAlgError:
+            fails[r] = True
+    return fails
+
+
 def diagnose(information: np.ndarray) -> Diagnosis:
-    """Classify each matrix of ``information`` (m, k, k) by its eigenvalues (batched ``eigvalsh``)."""
-    lam = np.linalg.eigvalsh(_symmetric(information)) if len(information) else np.zeros((0, 1))
+    """Classify each matrix of ``information`` (m, k, k).  Broken: not positive definite, i.e. its
+    Cholesky factorisation fails; of those, ``indefinite`` have an eigenvalue below
+    ``-FLOOR * lambda_max``, ``empty`` no positive eigenvalue, ``singular`` the others.  Matrices that
+    Gershgorin's discs prove positive definite are not factorised at all."""
+    info = _symmetric(information)
+    suspect = np.flatnonzero(~_surely_fine(info)) if len(info) else np.zeros(0, dtype=np.intp)
+    lam = np.linalg.eigvalsh(info[suspect]) if suspect.size else np.zeros((0, 1))
     low, high = lam[:, 0], lam[:, -1]
-    empty = ~(high > 0)
-    floor = FLOOR * np.where(empty, 0.0, high)
-    indefinite = ~empty & (low < -floor)
-    singular = ~empty & ~indefinite & (low < floor)
-    return Diagnosis(
-        np.flatnonzero(indefinite), np.flatnonzero(singular), np.flatnonzero(empty), low.copy(), high.copy()
-    )
+    sure = low < 0  # a negative eigenvalue: no factorisation; the others are tried
+    broken = sure.copy()
+    broken[~sure] = _cholesky_fails(info[suspect[~sure]])
+    empty = broken & ~(high > 0)
+    indefinite = broken & ~empty & (low < -FLOOR * high)
+    singular = broken & ~empty & ~indefinite
+    return Diagnosis(suspect[indefinite], suspect[singular], suspect[empty])
 
 
 def clip(information: np.ndarray) -> np.ndarray:
-    """Each matrix (m, k, k) with an eigenvalue below ``FLOOR * lambda_max`` rebuilt with those raised
-    to it (``V max(Lambda, floor) V^T``); the others returned as given (bit for bit)."""
+    """Each matrix (m, k, k) that is not positive definite (``diagnose``) rebuilt from its
+    eigen-decomposition with every eigenvalue below ``FLOOR * lambda_max`` raised to it
+    (``V max(Lambda, floor) V^T``, symmetrised); the others returned as given (bit for bit)."""
     out = np.array(information, dtype=float)
-    if not len(out):
+    d = diagnose(out) if len(out) else None
+    change = np.zeros(0, dtype=np.intp) if d is None else np.union1d(d.indefinite, d.singular)
+    if not change.size:
         return out
-    lam, vec = np.linalg.eigh(_symmetric(out))
-    floor = FLOOR * lam[:, -1:]
-    change = (lam[:, 0] < floor[:, 0]) & (lam[:, -1] > 0)
-    if change.any():
-        raised = np.maximum(lam[change], floor[change])
-        v = vec[change]
-        out[change] = (v * raised[:, None, :]) @ np.swapaxes(v, -1, -2)
+    lam, vec = np.linalg.eigh(_symmetric(out[change]))
+    raised = np.maximum(lam, FLOOR * lam[:, -1:])
+    rebuilt = (vec * raised[:, None, :]) @ np.swapaxes(vec, -1, -2)
+    out[change] = 0.5 * (rebuilt + np.swapaxes(rebuilt, -1, -2))  # symmetric to the last bit
     return out
 
 

@@ -146,6 +146,10 @@ class PoseGraph:
             ``posegraph.io.g2o`` for the layouts.  None when not read from a file.
         warnings: one-line messages about changes made while reading (see
             ``posegraph.errors``).
+        information_mode: how the file's information matrices were read (``posegraph.graph.information``:
+            clip, strict, block-diagonal, isotropic); ``information`` holds them as read that way.
+        repaired: (r,) indices of the edges whose information matrix was not positive definite and was
+            repaired by ``information_mode``; None or empty when none was.
         source_text: the text read (:class:`SourceText`), so that a writer can copy every line
             it does not change byte for byte; None for a graph built in memory.  A writer
             trusts a line only after checking it against the arrays (see ``posegraph.io.g2o``),
@@ -171,6 +175,8 @@ class PoseGraph:
     edge_params: np.ndarray | None = field(default=None, repr=False)
     warnings: tuple[str, ...] = ()
     source_text: SourceText | None = field(default=None, repr=False)
+    information_mode: str = "clip"
+    repaired: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def num_vertices(self) -> int:

@@ -108,6 +108,7 @@ import numpy as np
 
 from ..errors import InputError, warn
 from ..graph import PoseGraph, compose_from_edges, connected_components
+from ..graph import information as info_modes
 from ..graph.model import SourceText, information_problem
 from ..lie import rotations as rot
 from ..lie.charts import swap_matrix
@@ -173,21 +174,24 @@ _POSE_WIDTH = {3: 7, 2: 3}  # columns of vertex_params; edge_params add 21 or 6 
 # ------------------------------------------------------------------ reading ---
 
 
-def read_g2o(source: Source, *, missing: str = "auto", name: str | None = None) -> PoseGraph:
+def read_g2o(source: Source, *, missing: str = "auto", name: str | None = None, information: str = "clip") -> PoseGraph:
     """Read a g2o file (path, or its content as bytes or as a str with a newline) -> PoseGraph.
 
     ``missing`` says what to do with edges to vertices that have no VERTEX
-    line (see the module notes); ``name`` is used in messages instead of the path.
+    line (see the module notes); ``name`` is used in messages instead of the path;
+    ``information`` how to read information matrices that are not positive definite
+    (``posegraph.graph.information.MODES``; the file's text is written back unchanged).
     Raises InputError (one line: path, line, reason) for anything it cannot read.
     """
     text, label = load_text(source, name, "g2o file")
-    return parse_g2o(text, name=label, missing=missing)
+    return parse_g2o(text, name=label, missing=missing, information=information)
 
 
-def parse_g2o(text: str, *, name: str = "<string>", missing: str = "auto") -> PoseGraph:
+def parse_g2o(text: str, *, name: str = "<string>", missing: str = "auto", information: str = "clip") -> PoseGraph:
     """Parse g2o text (see read_g2o); ``name`` is the file name used in messages."""
     if missing not in ("auto", "compose", "error"):
         raise ValueError(f"missing must be 'auto', 'compose' or 'error', not {missing!r}")
+    mode = information  # how to read matrices that are not positive definite
     if "\x00" in text:
         raise InputError(name, text.count("\n", 0, text.index("\x00")) + 1, "NUL byte: binary data, not a g2o file")
     lines, plines = split_lines(text)
@@ -214,8 +218,10 @@ def parse_g2o(text: str, *, name: str = "<string>", missing: str = "auto") -> Po
     problems: list[tuple[int, str]] = []
     poses, v_norm = params_to_poses(v_tag, v_params, dim)
     measured, e_norm = params_to_poses(e_tag, e_params[:, :width], dim)
-    information = params_to_information(e_tag, e_params[:, width:], dim)
+    read = params_to_information(e_tag, e_params[:, width:], dim)
     _check_quaternions(v_k, v_norm, e_k, e_norm, problems, notes)
+    information, repaired, note = _read_information(name, read, mode, e_k, e_arr[:, :2], e_params[:, width:])
+    notes += [note] if note else []
     _check_information(e_k, e_tag, e_params[:, width:], information, problems)
     loops = np.nonzero(ei_id == ej_id)[0]
     if loops.size:
@@ -288,6 +294,8 @@ def parse_g2o(text: str, *, name: str = "<string>", missing: str = "auto") -> Po
         edge_tags=e_tag,
         edge_params=e_params,
         warnings=tuple(f"{name}: {note}" for note in notes),
+        information_mode=mode,
+        repaired=repaired,
         source_text=source_text,
     )
 
@@ -546,18 +554,72 @@ def _check_quaternions(v_k, v_norm, e_k, e_norm, problems, notes) -> None:
         )
 
 
+def _read_information(
+    name: str, read: np.ndarray, mode: str, e_k: np.ndarray, ends: np.ndarray, upper: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, str | None]:
+    """(the information as ``mode`` reads it, the edges repaired, the warning or None).
+
+    ``strict`` refuses not positive definite matrices (the count, the first five lines, the likely
+    cause); a matrix with no positive eigenvalue, or not finite, is left to ``_check_information``.
+    """
+    if mode not in info_modes.MODES:
+        raise ValueError(f"information {mode!r} is unknown: expected one of {', '.join(info_modes.MODES)}")
+    finite = np.isfinite(read).all(axis=(1, 2))
+    diagnosis = info_modes.diagnose(np.where(finite[:, None, None], read, 0.0))
+    broken = np.setdiff1d(diagnosis.broken, np.flatnonzero(~finite))
+    if mode == "strict" and broken.size:
+        raise InputError(name, int(e_k[broken[0]]) + 1, _broken_summary(read, broken, e_k, ends, upper, "strict"))
+    if not finite.all() or diagnosis.empty.size or mode == "strict":
+        return read, np.zeros(0, dtype=np.intp), None
+    repaired_all, _ = info_modes.repair(read, mode)
+    note = _broken_summary(read, broken, e_k, ends, upper, mode) if broken.size else None
+    return repaired_all, broken, note
+
+
+def _broken_summary(
+    read: np.ndarray, broken: np.ndarray, e_k: np.ndarray, ends: np.ndarray, upper: np.ndarray, mode: str
+) -> str:
+    """One line on the matrices that are not positive definite: how many, which kind of edge, the
+    likely cause, the first lines, and what the mode did with them."""
+    odometry = np.abs(ends[broken, 0] - ends[broken, 1]) == 1
+    all_odometry = int(np.count_nonzero(np.abs(ends[:, 0] - ends[:, 1]) == 1))
+    lines = ", ".join(str(int(k) + 1) for k in e_k[broken[:5]]) + (", ..." if broken.size > 5 else "")
+    pairs = info_modes.cross_term_causes(read[broken])
+    cause = f"; cross terms at {', '.join(f'({a}, {b})' for a, b in pairs)}" if pairs else ""
+    if _toro_order(upper[broken[0]]):
+        cause += f"; {_TORO_HINT}"
+    done = {
+        "strict": "refused (--information clip, block-diagonal or isotropic reads them)",
+        "clip": f"repaired by clip (eigenvalues raised to {info_modes.FLOOR:g} lambda_max)",
+        "block-diagonal": "read block-diagonal (cross terms dropped, blocks clipped)",
+        "isotropic": "read isotropic, as every edge (SE-Sync's precisions)",
+    }[mode]
+    return (
+        f"{broken.size} of {len(read)} information matrices are not positive definite "
+        f"({np.count_nonzero(odometry)} of {all_odometry} odometry edges, {np.count_nonzero(~odometry)} of "
+        f"{len(read) - all_odometry} loop closures{cause}; lines {lines}): {done}"
+    )
+
+
+_TORO_HINT = (
+    "the numbers look like TORO's order (xx xy yy tt xt yt), but this tag is read "
+    "in g2o's order (xx xy xt yy yt tt), as gtsam.readG2o reads it"
+)
+
+
+def _toro_order(u: np.ndarray) -> bool:
+    """Whether a 2D upper triangle (6,) looks like TORO's order read as g2o's: xx, yy, tt set, no cross terms."""
+    return u.size == 6 and bool(u[0] and u[2] and u[3] and not (u[1] or u[4] or u[5]))
+
+
 def _check_information(e_k, e_tag, upper, information, problems) -> None:
     """The first edge whose information is not usable (``posegraph.graph.model.information_problem``)."""
     found = information_problem(information, symmetric=True)
     if found is None:
         return
     r, reason = found
-    u = upper[r]
-    if "definite" in reason and information.shape[-1] == 3 and u[0] and u[2] and u[3] and not (u[1] or u[4] or u[5]):
-        reason += (
-            "; the numbers look like TORO's order (xx xy yy tt xt yt), but this tag is read "
-            "in g2o's order (xx xy xt yy yt tt), as gtsam.readG2o reads it"
-        )
+    if "definite" in reason and _toro_order(upper[r]):
+        reason += f"; {_TORO_HINT}"
     problems.append((e_k[r], f"{e_tag[r]}: {reason}"))
 
 
@@ -840,6 +902,11 @@ def _edge_params(graph: PoseGraph, tags: np.ndarray) -> tuple[np.ndarray, np.nda
     if not same_z.all():
         out[~same_z, :width] = poses_to_params(tags[~same_z], graph.measured[~same_z], dim)
     info = params_to_information(tags, raw[:, width:], dim)
+    if graph.information_mode in ("block-diagonal", "isotropic") or (
+        graph.repaired is not None and graph.repaired.size
+    ):  # the file's text stands for the matrices as the mode read them
+        with np.errstate(invalid="ignore"):
+            info = info_modes.repair(info, graph.information_mode)[0]
     same_info = (info == graph.information).all(axis=(1, 2))
     if not same_info.all():
         out[~same_info, width:] = information_to_params(tags[~same_info], graph.information[~same_info], dim)
