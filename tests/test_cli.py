@@ -1,8 +1,8 @@
 """The command line end to end, as a user runs it.
 
 Most tests call ``posegraph.cli.main`` in this process (``cli``: exit code, stdout and stderr, as from a
-process); the entry point itself, ``python -m posegraph``, what a bare start imports, and Ctrl-C run
-in a real process (``entry``).
+process); the entry point itself, ``python -m posegraph`` and what a bare start imports run in a real
+process (``entry``).  Signals: ``test_signals.py``; refusals and failed runs: ``test_failures.py``.
 """
 
 from __future__ import annotations
@@ -11,10 +11,8 @@ import contextlib
 import io
 import json
 import os
-import signal
 import subprocess
 import sys
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -94,6 +92,24 @@ def test_startup_imports_argparse_level_things_only():
         "assert not heavy, heavy\n"
         "assert main(['optimize', 'tinyGrid3D', '-q']) == 0\n"
         "assert 'gtsam' in sys.modules and 'matplotlib' not in sys.modules\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_the_entry_point_module_is_tiny_and_main_restores_the_handlers():
+    """``import posegraph.cli`` (what the console script does before ``main``) loads the signal handling only,
+    so that the handlers are in place before anything else; ``main`` called from Python puts the handlers
+    it found back."""
+    code = (
+        "import signal, sys\n"
+        "import posegraph.cli\n"
+        "ours = sorted(m for m in sys.modules if m.startswith('posegraph'))\n"
+        "assert ours == ['posegraph', 'posegraph.cli', 'posegraph.cli.signals'], ours\n"
+        "assert 'argparse' not in sys.modules\n"
+        "before = (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM), sys.unraisablehook)\n"
+        "assert posegraph.cli.main(['datasets']) == 0\n"
+        "assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM), sys.unraisablehook) == before\n"
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stderr
@@ -215,24 +231,6 @@ def test_bad_flag_values(tmp_path):
     assert_one_line_error(cli("optimize", "tinyGrid3D", "--max-iters", "0"), "--max-iters must be at least 1")
     assert_one_line_error(cli("optimize", "tinyGrid3D", "--rel-tol", "nan"), "--rel-tol must be a number >= 0")
     assert not (tmp_path / "o.g2o").exists()
-
-
-def test_ctrl_c_exits_cleanly_and_writes_nothing(tmp_path):
-    out, report = tmp_path / "o.g2o", tmp_path / "r.json"
-    run = ["optimize", "torus3D", "--init", "file", "--backend", "gtsam", "-o", str(out), "--report", str(report)]
-    proc = subprocess.Popen([*ENTRY, *run], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    seen = ""
-    deadline = time.time() + 60
-    while time.time() < deadline:  # wait for the second iteration line, then interrupt
-        line = proc.stderr.readline()
-        seen += line
-        if line.strip().startswith("2 "):
-            break
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, seen + err
-    assert "interrupted" in err and "Traceback" not in err
-    assert list(tmp_path.iterdir()) == []  # no output, no report, no temporary file
 
 
 def test_info_and_identities():

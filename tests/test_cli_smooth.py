@@ -1,15 +1,12 @@
-"""posegraph smooth end to end, as a user runs it: in this process (see test_cli), Ctrl-C in a real one."""
+"""posegraph smooth end to end, as a user runs it, in this process (see test_cli); signals: test_signals."""
 
 from __future__ import annotations
 
 import json
-import signal
-import subprocess
-import time
 
 import numpy as np
 import pytest
-from test_cli import ENTRY, Outcome, assert_one_line_error
+from test_cli import Outcome, assert_one_line_error
 from test_cli import cli as posegraph_cli
 
 from posegraph.io.trajectory import Trajectory, read_trajectory, write_trajectory
@@ -132,29 +129,3 @@ def test_unwritable_outputs_and_bad_flags_are_refused_before_work(files, tmp_pat
     proc = cli(str(tmp_path / "missing.tum"))
     assert_one_line_error(proc, "missing.tum", "no such file")
     assert list(tmp_path.iterdir()) == []
-
-
-def test_ctrl_c_exits_cleanly_and_writes_nothing(tmp_path):
-    t, truth = handheld(duration=300, rate=200, seed=4)  # 60,001 poses: a few seconds of work
-    src = tmp_path / "big.tum"
-    write_trajectory(Trajectory(t, add_noise(truth, 0.01, 0.02, seed=5), "tum"), src)
-    out_dir = tmp_path / "out"
-    out_dir.mkdir()
-    proc = subprocess.Popen(
-        [*ENTRY, "smooth", str(src), "-o", str(out_dir / "o.tum"), "--report", str(out_dir / "r.json")],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    seen = ""
-    deadline = time.time() + 60
-    while time.time() < deadline:  # interrupt once the solver has started
-        line = proc.stderr.readline()
-        seen += line
-        if "iter" in line or not line:
-            break
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, seen + err
-    assert "interrupted" in err and "Traceback" not in err
-    assert list(out_dir.iterdir()) == []

@@ -1,69 +1,85 @@
 """The ``posegraph`` command line: one entry point, a subcommand per job.
 
-Exit codes: 0 success; 1 the optimisation failed or did not reduce the cost
-(or an identity of the sheet failed); 2 bad usage or bad input (one line on
-stderr: file, line, reason; no traceback); 130 interrupted (Ctrl-C), with no
-output file written.
+Exit codes: 0 success; 1 the optimisation failed or did not reduce the cost (or an identity of the sheet
+failed), nothing written; 2 bad usage, bad input or an output that cannot be written (one line on
+stderr: file, line, reason; no traceback), nothing written; 130 interrupted by SIGINT (Ctrl-C), 143 by
+SIGTERM, nothing written (see ``posegraph.cli.signals``).
 
-Startup stays light: the command modules import argparse-level things only.
-A command's flags take their choices from the library (backends, formats,
-charts, ...), so they are added only for the command being run; its heavy
-modules load then, and in its ``run``.
+Startup stays light: this module imports ``signals`` only, and ``main`` installs the signal handlers
+before anything else loads; the parser and the command table are in ``posegraph.cli.app``.  A
+command's flags take their choices from the library (backends, formats, charts, ...), so they are added
+only for the command being run; its heavy modules load then, and in its ``run``.
 """
 
 from __future__ import annotations
 
-import argparse
 import sys
-from collections.abc import Sequence
 
-from .. import __version__
-from . import conventions_cmd, datasets_cmd, identities_cmd, info_cmd, optimize_cmd, smooth_cmd
-from .common import EXIT_USAGE, add_quiet, interrupted, run_command
+from . import signals
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
-COMMANDS = {
-    "optimize": optimize_cmd,
-    "info": info_cmd,
-    "datasets": datasets_cmd,
-    "identities": identities_cmd,
-    "conventions": conventions_cmd,
-    "smooth": smooth_cmd,
-}
 
-
-def build_parser(command: str | None = None) -> argparse.ArgumentParser:
-    """The parser: every command by name and summary, and the flags of ``command`` (all: ``"*"``)."""
-    parser = argparse.ArgumentParser(
-        prog="posegraph",
-        description="SE(3) pose graphs on GTSAM, with the Lie algebra of Barfoot's identity sheet.",
-        epilog="Run 'posegraph COMMAND --help' for the flags of a command.",
-    )
-    parser.add_argument("--version", action="version", version=f"posegraph {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name, module in COMMANDS.items():
-        p = sub.add_parser(name, help=module.HELP, description=module.DESCRIPTION)
-        if command in (name, "*"):
-            module.add_arguments(p)
-            add_quiet(p)
-    return parser
-
-
-def _command(argv: Sequence[str]) -> str | None:
+def _command(argv: list[str]) -> str | None:
     """The command named in argv: its first word that is not an option (the top level's take no value)."""
     return next((a for a in argv if a != "--" and not a.startswith("-")), None)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``posegraph`` with ``argv`` (default: the process's); the exit code."""
-    argv = list(sys.argv[1:] if argv is None else argv)
+def main(argv: list[str] | None = None) -> int:
+    """Run ``posegraph`` with ``argv``; the exit code.
+
+    Without ``argv`` this is the process's entry point: it reads ``sys.argv``, and once the run is over
+    SIGINT and SIGTERM are ignored to the end of the process (see ``signals.leave``); with ``argv`` (a
+    call from Python) the handlers of before are put back on return.
+    """
     try:
-        parser = build_parser(_command(argv))  # imports the command's part of the library
-        args = parser.parse_args(argv)
-    except KeyboardInterrupt:
-        return interrupted()
-    if args.command is None:
-        parser.print_help(sys.stderr)
-        return EXIT_USAGE
-    return run_command(COMMANDS[args.command].run, args)
+        try:
+            signals.install()  # first: a signal from here on gives one line and exit 130 / 143
+            from .app import run
+
+            args = list(sys.argv[1:] if argv is None else argv)
+            code = run(args, _command(args))
+        finally:
+            signals.finish(restore=False)  # from here on a signal is recorded only (or has disarmed it)
+    except BaseException as exc:
+        code = signals.ending(exc, _command(list(sys.argv[1:] if argv is None else argv)))
+        if code is None and isinstance(exc, BrokenPipeError):
+            code = _reader_gone(owner=argv is None)
+        if code is None:
+            raise
+    finally:
+        _clean_up(restore=argv is not None)
+    return signals.leave(code) if argv is None else code
+
+
+def _reader_gone(owner: bool) -> int:
+    """stdout's reader went away (``posegraph datasets | head -1``): no traceback; exit 0 if the outputs are
+    in place (the summary comes after them), else 141 (128 + SIGPIPE, as a shell shows it).  ``owner``: the
+    process is ours, so its standard streams may be pointed at /dev/null for the flush at exit."""
+    import os
+
+    if not owner:
+        return 0 if signals.committed_outputs() else 141
+    with open(os.devnull, "w") as devnull:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                os.dup2(devnull.fileno(), stream.fileno())  # so that the flush at exit does not fail again
+            except (OSError, ValueError):
+                pass
+    return 0 if signals.committed_outputs() else 141
+
+
+def _clean_up(restore: bool) -> None:
+    """Remove any temporary file still held (a last resort); the signal handlers of before, if asked."""
+    atomic = sys.modules.get("posegraph.io.atomic")
+    if atomic is not None:
+        atomic.remove_leftovers()
+    signals.finish(restore)
+
+
+def __getattr__(name: str):
+    if name in ("COMMANDS", "build_parser"):
+        from . import app
+
+        return getattr(app, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -7,8 +7,20 @@ this module parses, prints and writes.
 from __future__ import annotations
 
 import argparse
+import sys
 
-from .common import EXIT_FAILED, EXIT_OK, UsageError, progress_text, require_writable, say, usage_errors
+from .common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    UsageError,
+    add_force,
+    check_files,
+    outputs,
+    progress_printer,
+    say,
+    usage_errors,
+)
+from .optimize_cmd import graph_file
 
 __all__ = ["HELP", "DESCRIPTION", "DEFAULT_CHARTS", "MATRICES", "add_arguments", "run"]
 
@@ -64,7 +76,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--init", default=INITS[0], choices=INITS, help="with --graph: the common start (default auto)")
     p.add_argument("--max-iters", type=int, default=100, metavar="N", help="with --graph: iteration limit")
     p.add_argument("--plot", metavar="FILE.png", help="with --graph: cost per iteration of every variant (log scale)")
-    p.add_argument("--report", metavar="FILE.json", help="the numbers, as JSON")
+    p.add_argument("--report", metavar="FILE.json", help="the numbers, as JSON (not written if a check fails)")
+    add_force(p)
 
 
 def _matrix(m, indent: str = "    ") -> str:
@@ -110,7 +123,7 @@ def _twist_report(args: argparse.Namespace, charts) -> int:
     import numpy as np
 
     from .. import conventions as cv
-    from ..io.atomic import write_json
+    from ..io.atomic import json_bytes
     from ..io.tables import table
 
     if args.random is not None:
@@ -127,16 +140,20 @@ def _twist_report(args: argparse.Namespace, charts) -> int:
     print(table(["chart", "side, order", "exp J", "log J", "between H_i", "between H_j"], rows, align="<<>>>>"))
     print(f"conversion {checks.conversion_from} -> {checks.conversion_to}: {checks.conversion_error:.2e}")
     report["checks"] = checks.to_dict()
+    if not checks.passed:
+        print("posegraph conventions: a Jacobian check failed; nothing written", file=sys.stderr)
+        return EXIT_FAILED
     if args.report:
-        write_json(args.report, report)
-    return EXIT_OK if checks.passed else EXIT_FAILED
+        with outputs(args, ("--report", args.report)) as out:
+            out.write(0, json_bytes(report))
+    return EXIT_OK
 
 
 def _graph_report(args: argparse.Namespace) -> int:
     """The graph optimised with each Jacobian variant from one start: a table, a plot, a report."""
     from ..conventions.variants import compare_jacobians
     from ..io import datasets
-    from ..io.atomic import atomic_outputs, json_bytes, write_bytes
+    from ..io.atomic import json_bytes
     from ..io.tables import table
     from ..optimizer import LMParams
 
@@ -146,7 +163,7 @@ def _graph_report(args: argparse.Namespace) -> int:
     say(args, f"{graph.source}: {graph.num_vertices} vertices, {graph.num_edges} edges; init {args.init}")
     with usage_errors("--graph"):
         used, results = compare_jacobians(
-            graph, args.init, params, lambda name, it: say(args, progress_text(it, f"  {name:<14} "))
+            graph, args.init, params, lambda name, it: progress_printer(args, f"  {name:<14} ")(it)
         )
     best = min(r.final_cost for _, r in results)
     scale = best if best > 0 else 1.0  # relative to the best cost; absolute when the best is zero
@@ -157,20 +174,19 @@ def _graph_report(args: argparse.Namespace) -> int:
     ]
     print(f"{graph.source}, start: {used}, cost {results[0][1].initial_cost:.10g}")
     print(table(["Jacobians", "iterations", "final cost", "above best", "time s", "termination"], rows, align="<>>>><"))
-    with atomic_outputs(args.plot, args.report) as (plot, rep):
-        if plot:
+    with outputs(args, ("--plot", args.plot), ("--report", args.report)) as out:
+        if args.plot:
             from ..plots import plot_cost_curves
 
-            plot_cost_curves(
-                plot,
-                {name: [h.cost for h in r.history] for name, r in results},
-                title=f"{graph.source}: cost per iteration, start {used}",
-            )
-        if rep:
-            write_bytes(
-                rep,
-                json_bytes({"graph": args.graph, "init": used, "variants": {name: r.to_dict() for name, r in results}}),
-            )
+            with out.writing(0) as plot:
+                plot_cost_curves(
+                    plot,
+                    {name: [h.cost for h in r.history] for name, r in results},
+                    title=f"{graph.source}: cost per iteration, start {used}",
+                )
+        if args.report:
+            variants = {name: r.to_dict() for name, r in results}
+            out.write(1, json_bytes({"graph": args.graph, "init": used, "variants": variants}))
     return EXIT_OK
 
 
@@ -178,7 +194,8 @@ def run(args: argparse.Namespace) -> int:
     """--graph: the variants on a graph; else the charts at a twist (or N)."""
     from .. import conventions as cv
 
-    require_writable(("--report", args.report), ("--plot", args.plot))
+    source = graph_file(args.graph) if args.graph else None
+    check_files(args, [("--graph", args.graph, source)], [("--report", args.report), ("--plot", args.plot)])
     if args.graph:
         return _graph_report(args)
     if args.plot:

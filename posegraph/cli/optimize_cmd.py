@@ -5,19 +5,21 @@ from __future__ import annotations
 import argparse
 import sys
 
+from . import signals
 from .common import (
     EXIT_FAILED,
     EXIT_OK,
+    add_force,
+    check_files,
     choices_help,
-    interrupted,
-    progress_text,
-    require_writable,
+    outputs,
+    progress_printer,
     say,
     show_outputs,
     usage_errors,
 )
 
-__all__ = ["HELP", "DESCRIPTION", "SOLVE_FLAGS", "LM_FLAGS", "DONE", "add_arguments", "run"]
+__all__ = ["HELP", "DESCRIPTION", "SOLVE_FLAGS", "LM_FLAGS", "DONE", "add_arguments", "graph_file", "run"]
 
 HELP = "optimise a g2o pose graph"
 DESCRIPTION = (
@@ -34,7 +36,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     from ..optimizer import BACKEND_ALIASES, BACKENDS, INITS, OPTIMIZERS
 
     aliases = ", ".join(f"'{old}' is an old name of {new}" for old, new in BACKEND_ALIASES.items())
-    p.add_argument("input", help="a g2o file, a bundled dataset name (sphere2500) or gtsam:NAME")
+    p.add_argument("input", help="a g2o file, - for standard input, a bundled dataset name (sphere2500) or gtsam:NAME")
     p.add_argument("-o", "--output", help="where to write the optimised graph (g2o; .gz compresses)")
     p.add_argument(
         "--backend",
@@ -79,16 +81,29 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="FILE.json",
         help="initial_cost, final_cost, iterations, time_s, backend, init, termination, history",
     )
+    add_force(p)
+
+
+def graph_file(name: str) -> str:
+    """The file a graph argument reads (as ``posegraph.io.datasets.resolve`` finds it; '-' is standard
+    input); InputError if there is none."""
+    from ..io import datasets
+
+    return str(datasets.resolve(name))
 
 
 def run(args: argparse.Namespace) -> int:
-    """Check the flags and outputs, load, solve, write all outputs or none, summarise."""
+    """Check the flags and files, load, solve; write all outputs (or none, if it failed), summarise."""
     from factors import parse_loss
 
     from ..io import datasets
     from ..optimizer import LMParams, resolve_backend, solve
 
-    require_writable(("--output", args.output), ("--plot", args.plot), ("--report", args.report))
+    check_files(
+        args,
+        [("", args.input, graph_file(args.input))],
+        [("--output", args.output), ("--report", args.report), ("--plot", args.plot)],
+    )
     with usage_errors("--robust"):
         loss = parse_loss(args.robust)
     with usage_errors(LM_FLAGS):
@@ -112,30 +127,32 @@ def run(args: argparse.Namespace) -> int:
             loss=loss,
             optimizer=args.optimizer,
             params=params,
-            progress=lambda it: say(args, progress_text(it)),
+            progress=progress_printer(args),
         )
+    signals.checkpoint()
+    if result.termination == "interrupted":  # Ctrl-C reached the optimiser, not through our handler
+        raise KeyboardInterrupt
     for note in result.notes:
         say(args, note)
-    if result.termination == "interrupted":
-        return interrupted(args.command)
+    if result.termination not in DONE and not result.improved:
+        _summary(graph, result)
+        print("posegraph optimize: the optimisation did not reduce the cost; nothing written", file=sys.stderr)
+        return EXIT_FAILED
     _write(args, graph, result)
     _summary(graph, result)
     show_outputs(args, ("written", args.output), ("report", args.report), ("plot", args.plot))
-    if result.termination not in DONE and not result.improved:
-        print("posegraph optimize: the optimisation did not reduce the cost", file=sys.stderr)
-        return EXIT_FAILED
     return EXIT_OK
 
 
 def _write(args: argparse.Namespace, graph, result) -> None:
     """The optimised graph, the report and the plot: all or none."""
-    from ..io.atomic import atomic_outputs, json_bytes, write_bytes
+    from ..io.atomic import json_bytes
     from ..io.g2o import encode_g2o
 
-    with atomic_outputs(args.output, args.report, args.plot) as (out, rep, plot):
-        if out:
-            write_bytes(out, encode_g2o(graph.with_poses(result.poses), args.output.endswith(".gz")))
-        if rep:
+    with outputs(args, ("--output", args.output), ("--report", args.report), ("--plot", args.plot)) as out:
+        if args.output:
+            out.write(0, encode_g2o(graph.with_poses(result.poses), args.output.endswith(".gz")))
+        if args.report:
             report = result.to_dict()
             report.update(
                 input=str(args.input),
@@ -145,19 +162,20 @@ def _write(args: argparse.Namespace, graph, result) -> None:
                 robust=args.robust,
                 optimizer=args.optimizer,
             )
-            write_bytes(rep, json_bytes(report))
-        if plot:
+            out.write(1, json_bytes(report))
+        if args.plot:
             from ..plots import plot_optimization
 
-            plot_optimization(
-                plot,
-                graph.poses,
-                result.poses,
-                [h.cost for h in result.history],
-                title=f"{graph.source}: {result.backend}, init {result.init}",
-                edges=(graph.edge_i, graph.edge_j),
-                file_cost=result.file_cost,
-            )
+            with out.writing(2) as plot:
+                plot_optimization(
+                    plot,
+                    graph.poses,
+                    result.poses,
+                    [h.cost for h in result.history],
+                    title=f"{graph.source}: {result.backend}, init {result.init}",
+                    edges=(graph.edge_i, graph.edge_j),
+                    file_cost=result.file_cost,
+                )
 
 
 def _summary(graph, result) -> None:

@@ -6,13 +6,16 @@ import argparse
 import math
 import sys
 
+from . import signals
 from .common import (
     EXIT_FAILED,
     EXIT_OK,
     UsageError,
+    add_force,
+    check_files,
     flag_names,
+    outputs,
     progress_text,
-    require_writable,
     say,
     show_outputs,
     usage_errors,
@@ -47,7 +50,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "input",
         help="the trajectory: TUM (t tx ty tz qx qy qz qw), KITTI (12 numbers a line), "
-        "EuRoC ground-truth CSV, or g2o vertices",
+        "EuRoC ground-truth CSV, or g2o vertices; - reads standard input",
     )
     p.add_argument("-o", "--output", help="where to write the smoothed trajectory ('.gz' compresses)")
     p.add_argument("--format", choices=FORMATS, help="the input's format (default: from the extension and content)")
@@ -147,6 +150,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--plot", metavar="FILE.png", help="input, output and truth (top and 3D views), error over time")
     p.add_argument("--report", metavar="FILE.json", help="the numbers and the settings used, as JSON")
+    add_force(p)
 
 
 def _check_flags(args: argparse.Namespace) -> None:
@@ -194,50 +198,88 @@ def _read(args: argparse.Namespace, path: str, fmt: str | None, timestamps: str 
 
 
 def run(args: argparse.Namespace) -> int:
-    """Check flags and outputs, read, smooth, evaluate, write all outputs or none, summarise."""
+    """Check flags and files, read, smooth, evaluate; write all outputs (or none, if it failed), summarise."""
     from ..smoothing import smooth
 
-    require_writable(
-        ("--output", args.output),
-        ("--out-timestamps", args.out_timestamps),
-        ("--plot", args.plot),
-        ("--report", args.report),
-    )
+    inputs = [("", args.input), ("--timestamps", args.timestamps), ("--gt", args.gt)]
+    inputs.append(("--gt-timestamps", args.gt_timestamps))
+    check_files(args, [(flag, path, path) for flag, path in inputs], _outputs(args))
     _check_flags(args)
     options = _options(args)
     traj = _read(args, args.input, args.format, args.timestamps)
     out_format = args.out_format or traj.format
     _check_output_times(args, traj, out_format)
     gt = _read(args, args.gt, args.gt_format, args.gt_timestamps) if args.gt else None
+    if gt is not None:
+        _check_overlap(args, traj, gt)
     duration = float(traj.timestamps[-1] - traj.timestamps[0])
     rate = (len(traj) - 1) / duration if duration > 0 else float("nan")
     say(args, f"{traj.source}: {traj.format}, {len(traj)} poses over {duration:.6g} s ({rate:.4g} Hz)")
 
     def progress(piece: int, pieces: int, it) -> None:
+        signals.checkpoint()
         if pieces <= 10 or not it.iteration:
             say(args, progress_text(it, f"piece {piece + 1}/{pieces}: " if pieces > 1 else "smoothing: "))
 
-    with usage_errors(OPTION_FLAGS):
+    with usage_errors(OPTION_FLAGS, source=traj.source):
         result = smooth(traj, options, progress=progress)
+    signals.checkpoint()
     _say_settings(args, result)
     out = result.trajectory
     metrics = _evaluate(args, traj, out, gt) if gt is not None else None
+    if not result.ok:
+        _summary(traj, result, metrics)
+        print(f"posegraph smooth: {traj.source}: {_failure(result)}; nothing written", file=sys.stderr)
+        return EXIT_FAILED
     _write(args, traj, result, out_format, metrics, gt)
     _summary(traj, result, metrics)
-    show_outputs(
-        args,
-        ("written", args.output),
-        ("timestamps", args.out_timestamps),
-        ("report", args.report),
-        ("plot", args.plot),
-    )
-    if not result.ok:
-        print(
-            "posegraph smooth: the optimisation failed (a piece's cost did not go down); see the report",
-            file=sys.stderr,
-        )
-        return EXIT_FAILED
+    labels = ("written", "timestamps", "report", "plot")
+    show_outputs(args, *((label, path) for label, (_, path) in zip(labels, _outputs(args))))
     return EXIT_OK
+
+
+def _outputs(args: argparse.Namespace) -> tuple[tuple[str, str | None], ...]:
+    """(flag, path or None) of every output, in the order they are written."""
+    return (
+        ("--output", args.output),
+        ("--out-timestamps", args.out_timestamps),
+        ("--report", args.report),
+        ("--plot", args.plot),
+    )
+
+
+def _failure(result) -> str:
+    """Why a smoothing run failed, naming the pieces."""
+    bad = [
+        k + 1
+        for k, p in enumerate(result.pieces)
+        if p.result is not None
+        and not (math.isfinite(p.result.final_cost) and p.result.final_cost <= p.result.initial_cost)
+    ]
+    if not bad:
+        return "the optimisation failed (a piece did not leave its start, or an output pose is not finite)"
+    which = f"piece {bad[0]}" if len(bad) == 1 else f"pieces {', '.join(map(str, bad))}"
+    return f"the optimisation failed ({which} of {len(result.pieces)}: the cost did not go down)"
+
+
+def _check_overlap(args: argparse.Namespace, traj, gt) -> None:
+    """Refuse, before smoothing, a ground truth with too few poses at the input's times (--t-max-diff)."""
+    from ..errors import InputError
+    from ..trajectory.metrics import associate
+
+    need = 2 if args.align == "none" else 3
+    matched = associate(traj.timestamps, gt.timestamps, args.t_max_diff)[0].size
+    if matched >= need:
+        return
+    what = "no pose" if matched == 0 else f"only {matched} pose{'s' if matched > 1 else ''}"
+    needs = f"; the comparison needs {need}" + (f" (--align {args.align})" if need == 3 else "") if matched else ""
+    raise InputError(
+        args.gt,
+        None,
+        f"{what} within --t-max-diff {args.t_max_diff:g} s of the input's times (ground truth "
+        f"{gt.timestamps[0]:.15g} .. {gt.timestamps[-1]:.15g} s, input {traj.timestamps[0]:.15g} .. "
+        f"{traj.timestamps[-1]:.15g} s){needs}; different time bases? raise --t-max-diff",
+    )
 
 
 def _check_output_times(args: argparse.Namespace, traj, out_format: str) -> None:
@@ -303,19 +345,20 @@ def _report(args: argparse.Namespace, traj, result, out_format: str, metrics: di
 
 def _write(args: argparse.Namespace, traj, result, out_format: str, metrics: dict | None, gt) -> None:
     """The output, its times, the report and the plot: all or none."""
-    from ..io.atomic import atomic_outputs, json_bytes, write_bytes
+    from ..io.atomic import json_bytes
     from ..io.trajectory import encode_trajectory, format_timestamps
 
     out = result.trajectory
-    with atomic_outputs(args.output, args.out_timestamps, args.report, args.plot) as (o, ts, rep, plot):
-        if o:
-            write_bytes(o, encode_trajectory(out, out_format, args.output.endswith(".gz")))
-        if ts:
-            write_bytes(ts, format_timestamps(out).encode("utf-8"))
-        if rep:
-            write_bytes(rep, json_bytes(_report(args, traj, result, out_format, metrics)))
-        if plot:
-            _plot(args, plot, traj, out, metrics, gt)
+    with outputs(args, *_outputs(args)) as files:
+        if args.output:
+            files.write(0, encode_trajectory(out, out_format, args.output.endswith(".gz")))
+        if args.out_timestamps:
+            files.write(1, format_timestamps(out).encode("utf-8"))
+        if args.report:
+            files.write(2, json_bytes(_report(args, traj, result, out_format, metrics)))
+        if args.plot:
+            with files.writing(3) as plot:
+                _plot(args, plot, traj, out, metrics, gt)
 
 
 def _plot(args: argparse.Namespace, path: str, traj, out, metrics: dict | None, gt) -> None:
