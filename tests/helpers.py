@@ -8,7 +8,13 @@ so that numpy-only test files do not load it.
 
 from __future__ import annotations
 
+import contextlib
+import io
+import subprocess
+import sys
 import warnings
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -139,3 +145,45 @@ def quiet(fn, *args, **kwargs):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InputWarning)
         return fn(*args, **kwargs)
+
+
+# -- the command line, in this process or through the entry point ------------------------------------
+
+SCRIPT = Path(sys.executable).parent / "posegraph"
+ENTRY = [str(SCRIPT)] if SCRIPT.exists() else [sys.executable, "-m", "posegraph"]
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What a run of the command line left: its exit code and what it printed."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def cli(*args: str) -> Outcome:
+    """Run ``posegraph ARGS`` in this process (argparse's exits included)."""
+    from posegraph.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as exc:  # argparse: --help, bad usage
+            code = exc.code if isinstance(exc.code, int) else 2
+    return Outcome(code, out.getvalue(), err.getvalue())
+
+
+def entry(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    """Run ``posegraph ARGS`` through the installed entry point, in its own process."""
+    return subprocess.run([*ENTRY, *args], capture_output=True, text=True, timeout=timeout, check=False)
+
+
+def assert_one_line_error(proc: Outcome | subprocess.CompletedProcess, *fragments: str) -> None:
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr
+    errors = [line for line in proc.stderr.splitlines() if "error:" in line]
+    assert len(errors) == 1, proc.stderr
+    for fragment in fragments:
+        assert fragment in errors[0], errors[0]

@@ -7,55 +7,14 @@ process (``entry``).  Signals: ``test_signals.py``; refusals and failed runs: ``
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import os
 import subprocess
 import sys
-from dataclasses import dataclass
-from pathlib import Path
 
 import pytest
 
-from posegraph.cli import main
-
-SCRIPT = Path(sys.executable).parent / "posegraph"
-ENTRY = [str(SCRIPT)] if SCRIPT.exists() else [sys.executable, "-m", "posegraph"]
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """What a run of the command line left: its exit code and what it printed."""
-
-    returncode: int
-    stdout: str
-    stderr: str
-
-
-def cli(*args: str) -> Outcome:
-    """Run ``posegraph ARGS`` in this process (argparse's exits included)."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            code = main(list(args))
-        except SystemExit as exc:  # argparse: --help, bad usage
-            code = exc.code if isinstance(exc.code, int) else 2
-    return Outcome(code, out.getvalue(), err.getvalue())
-
-
-def entry(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
-    """Run ``posegraph ARGS`` through the installed entry point, in its own process."""
-    return subprocess.run([*ENTRY, *args], capture_output=True, text=True, timeout=timeout, check=False)
-
-
-def assert_one_line_error(proc: Outcome | subprocess.CompletedProcess, *fragments: str) -> None:
-    assert proc.returncode == 2, proc.stderr
-    assert "Traceback" not in proc.stderr
-    errors = [line for line in proc.stderr.splitlines() if "error:" in line]
-    assert len(errors) == 1, proc.stderr
-    for fragment in fragments:
-        assert fragment in errors[0], errors[0]
+from helpers import assert_one_line_error, cli, entry
 
 
 def test_help_and_module_entry_point():

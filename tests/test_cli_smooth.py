@@ -6,11 +6,12 @@ import json
 
 import numpy as np
 import pytest
-from test_cli import Outcome, assert_one_line_error
-from test_cli import cli as posegraph_cli
 
 from posegraph.io.trajectory import Trajectory, read_trajectory, write_trajectory
 from posegraph.trajectory.motions import add_noise, handheld
+
+from helpers import Outcome, assert_one_line_error
+from helpers import cli as posegraph_cli
 
 
 def cli(*args: str) -> Outcome:

@@ -7,12 +7,13 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from test_cli import assert_one_line_error, cli
 
 from posegraph import conventions as cv
 from posegraph.conventions.variants import compare_jacobians
 from posegraph.graph.synthetic import make_graph
 from posegraph.optimizer import LMParams
+
+from helpers import assert_one_line_error, cli
 
 
 def test_twist_report_prints_every_chart_and_passes_its_checks(tmp_path):

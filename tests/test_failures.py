@@ -20,11 +20,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_cli import ENTRY, assert_one_line_error, cli
 
 from posegraph.io import atomic
 from posegraph.io.trajectory import Trajectory, write_trajectory
 from posegraph.trajectory.motions import add_noise, handheld
+
+from helpers import ENTRY, assert_one_line_error, cli
 
 OLD = "old content\n"
 

@@ -281,3 +281,16 @@ def test_public_module_defines_all(module: str) -> None:
     assert all(isinstance(n, str) for n in names) and len(set(names)) == len(names), names
     missing = [n for n in names if not hasattr(mod, n)]
     assert not missing, f"{module}.__all__ lists names it does not define: {missing}"
+
+
+def test_no_test_file_imports_another() -> None:
+    """Shared test code lives in tests/helpers.py, never in a test module another one imports."""
+    tests = Path(__file__).resolve().parent
+    offenders = []
+    for path in sorted(tests.glob("test_*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+            if isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            offenders += [f"{path.name}: {n}" for n in names if n.split(".")[0].startswith("test_")]
+    assert not offenders, offenders

@@ -30,11 +30,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_cli import ENTRY
 
 from posegraph.io.g2o import read_g2o
 from posegraph.io.trajectory import Trajectory, read_trajectory, write_trajectory
 from posegraph.trajectory.motions import add_noise, handheld
+
+from helpers import ENTRY
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs Linux's /proc")
 
