@@ -30,6 +30,7 @@ __all__ = [
     "UsageError",
     "Step",
     "add_quiet",
+    "add_information",
     "add_force",
     "choices_help",
     "say",
@@ -70,6 +71,20 @@ def add_force(parser: argparse.ArgumentParser) -> None:
         "--force",
         action="store_true",
         help="replace read-only output files too (never an input, a directory, a FIFO or a device)",
+    )
+
+
+def add_information(parser: argparse.ArgumentParser) -> None:
+    """``--information MODE``: how a g2o file's matrices that are not positive definite are read."""
+    from ..graph.information import FLOOR, MODES
+
+    parser.add_argument(
+        "--information",
+        default=MODES[0],
+        choices=MODES,
+        help=f"information matrices that are not positive definite: clip (default: eigenvalues below {FLOOR:g} "
+        "lambda_max raised to it), strict (refuse the file), block-diagonal (cross terms dropped, then clip), "
+        "isotropic (SE-Sync's reading, every edge); the file's text is written back unchanged either way",
     )
 
 

@@ -14,6 +14,7 @@ from .common import (
     EXIT_OK,
     UsageError,
     add_force,
+    add_information,
     check_files,
     outputs,
     progress_printer,
@@ -74,6 +75,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help=f"a chart to show (twice: the pair to convert between; default {' and '.join(DEFAULT_CHARTS)})",
     )
     p.add_argument("--init", default=INITS[0], choices=INITS, help="with --graph: the common start (default auto)")
+    add_information(p)
     p.add_argument("--max-iters", type=int, default=100, metavar="N", help="with --graph: iteration limit")
     p.add_argument("--plot", metavar="FILE.png", help="with --graph: cost per iteration of every variant (log scale)")
     p.add_argument("--report", metavar="FILE.json", help="the numbers, as JSON (not written if a check fails)")
@@ -159,7 +161,7 @@ def _graph_report(args: argparse.Namespace) -> int:
 
     with usage_errors({"max_iters": "--max-iters"}):
         params = LMParams(max_iters=args.max_iters)
-    graph = datasets.load(args.graph)
+    graph = datasets.load(args.graph, information=args.information)
     say(args, f"{graph.source}: {graph.num_vertices} vertices, {graph.num_edges} edges; init {args.init}")
     with usage_errors("--graph"):
         used, results = compare_jacobians(

@@ -5,30 +5,36 @@ from __future__ import annotations
 import argparse
 from collections import Counter
 
-from .common import EXIT_OK
+from .common import EXIT_OK, add_information
 
 __all__ = ["HELP", "DESCRIPTION", "add_arguments", "run"]
 
 HELP = "vertices, edges, components, initial cost, kept lines of a graph"
 DESCRIPTION = (
     "Describe a g2o pose graph: size, dimension, connected components, fixed vertices, "
-    "the cost at its poses (GTSAM's convention), and the lines kept verbatim."
+    "the cost at its poses (GTSAM's convention), its information matrices as the file gives them, and the "
+    "lines kept verbatim."
 )
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The flags."""
-    p.add_argument("input", help="a g2o file, a bundled dataset name or gtsam:NAME")
+    p.add_argument("input", help="a g2o file, - for standard input, a bundled dataset name or gtsam:NAME")
+    add_information(p)
 
 
 def run(args: argparse.Namespace) -> int:
     """Load the graph and print one line per fact."""
     import numpy as np
 
+    from ..graph.information import describe
     from ..io import datasets
+    from ..io.g2o import file_information
     from ..optimizer import graph_cost
 
-    graph = datasets.load(args.input)
+    graph = datasets.load(args.input, information=args.information)
+    repaired = 0 if graph.repaired is None else graph.repaired.size
+    read_as = f"; {repaired} read by {graph.information_mode}" if repaired else ""
     labels = graph.components()
     sizes = np.bincount(labels) if labels.size else np.array([], dtype=int)
     kept = Counter(text.split(None, 1)[0] if text.strip() else "(blank)" for _, text in graph.extra)
@@ -43,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
         ("connected components", f"{len(sizes)} (sizes {shown})"),
         ("fixed vertices (FIX)", ", ".join(str(graph.ids[v]) for v in graph.fixed) or "none (the first is the gauge)"),
         ("poses composed from edges", len(graph.initialised_from_edges)),
+        ("information matrices", describe(file_information(graph)) + read_as),
         ("cost at the file's poses", graph_cost(graph)),
         ("lines kept verbatim", kept_text),
     ]

@@ -10,6 +10,7 @@ from .common import (
     EXIT_FAILED,
     EXIT_OK,
     add_force,
+    add_information,
     check_files,
     choices_help,
     outputs,
@@ -19,7 +20,17 @@ from .common import (
     usage_errors,
 )
 
-__all__ = ["HELP", "DESCRIPTION", "SOLVE_FLAGS", "LM_FLAGS", "DONE", "add_arguments", "graph_file", "run"]
+__all__ = [
+    "HELP",
+    "DESCRIPTION",
+    "SOLVE_FLAGS",
+    "LM_FLAGS",
+    "DONE",
+    "add_arguments",
+    "graph_file",
+    "information_report",
+    "run",
+]
 
 HELP = "optimise a g2o pose graph"
 DESCRIPTION = (
@@ -75,11 +86,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="TOL",
         help="stop when the cost decreases by less than TOL relative (default 1e-8)",
     )
+    add_information(p)
     p.add_argument("--plot", metavar="FILE.png", help="before/after trajectories and cost per iteration (PNG)")
     p.add_argument(
         "--report",
         metavar="FILE.json",
-        help="initial_cost, final_cost, iterations, time_s, backend, init, termination, history",
+        help="initial_cost, final_cost, iterations, time_s, backend, init, termination, history, and how the "
+        "information was read (mode, the lines of the repaired edges)",
     )
     add_force(p)
 
@@ -109,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
     with usage_errors(LM_FLAGS):
         params = LMParams(max_iters=args.max_iters, relative_tol=args.rel_tol)
 
-    graph = datasets.load(args.input)
+    graph = datasets.load(args.input, information=args.information)
     with usage_errors(SOLVE_FLAGS):
         backend = resolve_backend(graph, args.backend)
     if backend != args.backend and graph.dim == 2:
@@ -161,6 +174,7 @@ def _write(args: argparse.Namespace, graph, result) -> None:
                 dim=graph.dim,
                 robust=args.robust,
                 optimizer=args.optimizer,
+                information=information_report(graph),
             )
             out.write(1, json_bytes(report))
         if args.plot:
@@ -176,6 +190,13 @@ def _write(args: argparse.Namespace, graph, result) -> None:
                     edges=(graph.edge_i, graph.edge_j),
                     file_cost=result.file_cost,
                 )
+
+
+def information_report(graph) -> dict:
+    """How the graph's information matrices were read: the mode and the lines of the edges it repaired."""
+    repaired = [] if graph.repaired is None else graph.repaired
+    lines = [] if graph.edge_lines is None else [int(graph.edge_lines[k]) for k in repaired]
+    return {"mode": graph.information_mode, "repaired": len(lines), "repaired_lines": lines}
 
 
 def _summary(graph, result) -> None:

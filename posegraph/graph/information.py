@@ -41,6 +41,7 @@ __all__ = [
     "isotropic",
     "repair",
     "cross_term_causes",
+    "describe",
 ]
 
 MODES = ("clip", "strict", "block-diagonal", "isotropic")
@@ -198,3 +199,21 @@ def cross_term_causes(information: np.ndarray, most: int = 3) -> list[tuple[str,
     counts = np.sum(minors[:, a, b] < 0, axis=0)
     order = [p for p in np.argsort(-counts, kind="stable") if counts[p]][:most]
     return [(axes[a[p]], axes[b[p]]) for p in order]
+
+
+def describe(information: np.ndarray) -> str:
+    """One line on a stack of information matrices (m, k, k): ``all positive definite``, or how many
+    are indefinite (and the cross terms to blame), singular, or empty."""
+    d = diagnose(information)
+    if d.ok:
+        return f"all {len(information)} positive definite"
+    parts = []
+    if d.indefinite.size:
+        pairs = cross_term_causes(np.asarray(information)[d.indefinite])
+        blame = f" (cross terms at {', '.join(f'({a}, {b})' for a, b in pairs)})" if pairs else ""
+        parts.append(f"{d.indefinite.size} indefinite{blame}")
+    if d.singular.size:
+        parts.append(f"{d.singular.size} singular")
+    if d.empty.size:
+        parts.append(f"{d.empty.size} with no information")
+    return f"{', '.join(parts)} of {len(information)}"

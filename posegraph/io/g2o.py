@@ -115,7 +115,22 @@ from ..lie.charts import swap_matrix
 from .atomic import write_bytes
 from .text import Source, line_starts, load_text, split_lines
 
-__all__ = ["read_g2o", "parse_g2o", "write_g2o", "format_g2o", "TAGS", "QUAT_SILENT", "QUAT_MAX"]
+__all__ = [
+    "read_g2o",
+    "parse_g2o",
+    "write_g2o",
+    "format_g2o",
+    "encode_g2o",
+    "file_information",
+    "params_to_information",
+    "information_to_params",
+    "params_to_poses",
+    "poses_to_params",
+    "TAGS",
+    "QUAT_SILENT",
+    "QUAT_MAX",
+    "ID_LIMIT",
+]
 
 
 QUAT_SILENT = 1e-5  # |norm - 1| up to this: normalised without a word (rounding in the file)
@@ -485,6 +500,15 @@ def params_to_poses(tags: np.ndarray, params: np.ndarray, dim: int) -> tuple[np.
     poses[quat] = rot.homogeneous(rot.quaternion_to_matrix(q), params[quat, :3])
     poses[~quat] = rot.homogeneous(rot.rpy_to_matrix(params[~quat, 3:6]), params[~quat, :3])
     return poses, norms
+
+
+def file_information(graph: PoseGraph) -> np.ndarray:
+    """(m, k, k) the information matrices as the file wrote them, before any ``information`` mode
+    repaired them (the graph's own where it was not read from a file)."""
+    width = _POSE_WIDTH[graph.dim]
+    if graph.edge_params is None or graph.edge_tags is None:
+        return graph.information
+    return params_to_information(graph.edge_tags, graph.edge_params[:, width:], graph.dim)
 
 
 def params_to_information(tags: np.ndarray, upper: np.ndarray, dim: int) -> np.ndarray:
