@@ -5,16 +5,20 @@ clean trajectories stay clean, gaps are not bridged, relative measurements, resa
 from __future__ import annotations
 
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from posegraph.errors import InputWarning
-from posegraph.io.trajectory import Trajectory
+import posegraph.smoothing
+from posegraph.errors import InputError, InputWarning
+from posegraph.io.trajectory import Trajectory, format_trajectory, parse_trajectory
+from posegraph.lie import rotations as rot
 from posegraph.lie import se3, so3
 from posegraph.smoothing import (
+    MIN_POSES,
     SmoothOptions,
     interpolate_keyframes,
     keyframe_times,
@@ -188,14 +192,100 @@ def test_gaps_split_the_trajectory_and_are_not_bridged():
 
 
 def test_short_pieces_are_passed_through():
-    t = np.array([0.0, 10.0, 10.1, 10.2, 10.3, 10.4, 10.5, 10.6, 10.7, 10.8])
+    t = np.concatenate([np.arange(MIN_POSES - 1) * 0.1, 10.0 + np.arange(MIN_POSES) * 0.1])
     truth = se3.exp(np.outer(t, [1.0, 0, 0, 0, 0, 0.1]))
+    z = add_noise(truth, 0.01, 0.01, seed=3)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", InputWarning)
-        r = smooth(Trajectory(t, truth, "tum"), SmoothOptions(max_gap=1.0))
-    assert any("fewer than 3 poses" in str(w.message) for w in caught)
+        r = smooth(Trajectory(t, z, "tum", source="f.tum"), SmoothOptions(max_gap=1.0))
+    assert any(
+        f"f.tum: 1 pieces of fewer than {MIN_POSES} poses between gaps ({MIN_POSES - 1} poses)" in str(w.message)
+        for w in caught
+    )
+    assert r.pieces[0].result is None and r.pieces[1].result is not None and r.ok
+    np.testing.assert_array_equal(r.trajectory.poses[: MIN_POSES - 1], z[: MIN_POSES - 1])  # as they were
+    assert r.num_keyframes == r.pieces[1].keyframe_times.size  # a piece passed through has none
+    assert r.to_dict()["pieces"][0]["termination"] == f"passed through (fewer than {MIN_POSES} poses)"
+
+
+def test_a_smoothed_file_keeps_every_line_it_did_not_change_byte_for_byte():
+    """Comments, blank lines, line ends, and the poses of a piece passed through: as read."""
+    t, truth = handheld(duration=2, rate=30, seed=4)
+    z = add_noise(truth, 0.01, np.radians(1.0), seed=5)
+    t = np.concatenate([t[:4], t[4:] + 5.0])  # a piece of 4 poses, a gap, a piece of 57
+    rows = [
+        f"{a:.6f} " + " ".join(f"{v:.6f}" for v in np.r_[p[:3, 3], rot.matrix_to_quaternion(p[:3, :3])])
+        for a, p in zip(t, z)
+    ]
+    lines = ["# t tx ty tz qx qy qz qw", ""] + rows[:4] + ["", "# after the gap", "   "] + rows[4:]
+    text = "\r\n".join(lines) + "\r\n"
+    traj = quiet(parse_trajectory, text, "tum", name="in.tum")
+    r = quiet_smooth(traj)
     assert r.pieces[0].result is None and r.pieces[1].result is not None
-    np.testing.assert_array_equal(r.trajectory.poses[0], truth[0])
+    out = format_trajectory(r.trajectory)
+    out_lines = out.split("\r\n")
+    assert out.count("\r\n") == len(lines) and out.endswith("\r\n") and "\n" not in out.replace("\r\n", "")
+    same = [k for k, (a, b) in enumerate(zip(lines, out_lines)) if a == b]
+    assert same == [0, 1, 2, 3, 4, 5, 6, 7, 8]  # everything but the smoothed poses, as read
+    np.testing.assert_allclose(quiet(parse_trajectory, out, "tum").poses, r.trajectory.poses, atol=1e-15)
+
+
+def test_a_refined_motion_prior_reports_both_costs_of_the_refined_problem():
+    """The refinement changes the prior's weights: the start cost is then the new problem's too (before:
+    the old problem's start against the new one's end, 25.8 -> 26.1, reported as a failed smoothing)."""
+    t, truth = car(duration=2, rate=10, seed=1)
+    z = add_noise(truth, 0.001, np.radians(0.1), seed=8)
+    r = quiet_smooth(Trajectory(t[:10] + 1000.0, z[:10], "tum"))
+    piece = r.pieces[0].result
+    assert any("motion prior refined" in note for note in r.notes)
+    assert r.ok and piece.final_cost < piece.initial_cost, (piece.initial_cost, piece.final_cost)
+
+
+# ---------------------------------------------------------- the minimum ---
+
+
+def test_the_minimum_is_one_documented_constant():
+    assert MIN_POSES == 8
+    assert "MIN_POSES" in smooth.__doc__ and "MIN_POSES" in posegraph.smoothing.__doc__
+    doc = (Path(__file__).parent.parent / "docs" / "smoothing.md").read_text()
+    assert f"**The minimum: {MIN_POSES} poses** (`posegraph.smoothing.MIN_POSES`)" in doc
+
+
+@pytest.mark.parametrize("n", range(1, MIN_POSES))
+def test_fewer_poses_than_the_minimum_are_refused_with_the_file_name(n):
+    t, truth = handheld(duration=1, rate=30, seed=1)
+    with pytest.raises(InputError) as info:
+        smooth(Trajectory(t[:n], truth[:n], "tum", source="short.tum"))
+    assert str(info.value) == f"short.tum: {n} poses: smoothing needs at least {MIN_POSES}"
+
+
+def test_pieces_all_shorter_than_the_minimum_are_refused_with_the_file_name():
+    t = np.concatenate([np.arange(5) * 0.1, 10.0 + np.arange(MIN_POSES - 1) * 0.1, 30.0 + np.arange(3) * 0.1])
+    truth = se3.exp(np.outer(t, [1.0, 0, 0, 0, 0, 0.1]))
+    with pytest.raises(InputError) as info:
+        quiet_smooth(Trajectory(t, truth, "tum", source="gaps.tum"))
+    assert str(info.value) == (
+        f"gaps.tum: 3 pieces between gaps longer than 2 s, the longest of {MIN_POSES - 1} poses: "
+        f"smoothing needs a piece of at least {MIN_POSES} (raise --max-gap?)"
+    )
+    assert quiet_smooth(Trajectory(t, truth, "tum"), SmoothOptions(max_gap=30.0)).ok  # one piece: smoothed
+
+
+@pytest.mark.parametrize("motion", [handheld, car])
+@pytest.mark.parametrize("n", range(MIN_POSES, 21))
+def test_trajectories_at_the_minimum_and_above_are_really_smoothed(motion, n):
+    """Cost down, a result that is not the input, and closer to the truth (before: stuck at cost 1e14,
+    or a traceback, for most lengths from 8 to 30: the PSD estimate ran to 1e-16)."""
+    t, truth = motion(duration=1, rate=30, seed=n)
+    z = add_noise(truth[:n], 0.01, np.radians(1.0), seed=n + 1)
+    r = quiet_smooth(Trajectory(t[:n], z, "tum"))
+    piece = r.pieces[0].result
+    assert r.ok and piece.final_cost < piece.initial_cost and piece.termination.startswith("converged")
+    assert np.all(r.noise.q_psd >= 1e-10)  # no runaway to the search's end
+    before, after = ape(z, truth[:n]), ape(r.trajectory.poses, truth[:n])
+    assert after[0] < before[0] and after[1] < before[1], (before, after)
+    relative = quiet_smooth(Trajectory(t[:n], z, "tum"), SmoothOptions(relative=True))
+    assert relative.ok and relative.pieces[0].result.final_cost < relative.pieces[0].result.initial_cost
 
 
 def test_relative_measurements_smooth_odometry_and_keep_the_start():

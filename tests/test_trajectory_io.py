@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import gzip
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -75,22 +76,76 @@ def test_write_read_write_is_bit_exact(fmt, seed, n, t0):
         np.testing.assert_array_equal(a.timestamps, traj.timestamps)
 
 
-def test_tum_read_write_keeps_numbers_and_comments_in_place():
-    text = (
-        "# ground truth trajectory\n"
-        "# timestamp tx ty tz qx qy qz qw\n"
-        "1305031102.175304 1.2334 -0.0113 1.6941 0.7907 0.4393 -0.1770 -0.3879\n"
-        "1305031102.211214 1.2323 -0.0120 1.6930 0.7908 0.4392 -0.1772 -0.3878\n"
-        "# a comment between poses\n"
-        "1305031102.275326 1.2291 -0.0140 1.6896 0.7911 0.4390 -0.1775 -0.3874\n"
-    )
+TUM_TEXT = (
+    "# ground truth trajectory\n"
+    "# timestamp tx ty tz qx qy qz qw\n"
+    "\n"
+    "1305031102.175304 1.2334 -0.0113 1.6941 0.7907 0.4393 -0.1770 -0.3879\n"
+    "1305031102.211214\t1.2323 -0.0120 1.6930 0.7908 0.4392 -0.1772 -0.3878  \n"
+    "   \n"
+    "# a comment between poses\n"
+    "1305031102.275326 1.2291 -0.0140 1.6896 0.7911 0.4390 -0.1775 -0.3874\n"
+    "\n"
+)
+
+
+def test_tum_read_write_keeps_every_line_byte_for_byte():
+    traj = parse(TUM_TEXT, "tum")
+    assert len(traj) == 3 and traj.lines.tolist() == [4, 5, 8]
+    assert format_trajectory(traj) == TUM_TEXT  # blank lines, tabs, trailing blanks, "-0.1770": as read
+    # one pose changed: only its line is re-printed (full precision, its time as repr); every other line as read
+    poses = traj.poses.copy()
+    poses[1, :3, 3] += [0.5, 0.0, 0.0]
+    out = format_trajectory(traj.with_poses(poses)).splitlines(keepends=True)
+    before = TUM_TEXT.splitlines(keepends=True)
+    assert [k for k in range(len(before)) if out[k] != before[k]] == [4]
+    assert out[4].startswith("1305031102.211214 1.7323 -0.012 1.693 0.790780") and out[4].endswith("\n")
+    assert float(out[4].split()[-1]) < 0  # the quaternion on the side of the one read (q and -q: one rotation)
+    again = parse("".join(out), "tum")
+    np.testing.assert_array_equal(again.poses[[0, 2]], traj.poses[[0, 2]])
+    np.testing.assert_allclose(again.poses[1], poses[1], atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        TUM_TEXT.replace("\n", "\r\n"),
+        TUM_TEXT.replace("\n", "\r"),
+        "\ufeff" + TUM_TEXT,
+        TUM_TEXT.rstrip("\n"),
+        TUM_TEXT.replace("\n", "\r\n", 3) + "# last, no line end",
+        TUM_TEXT.replace("-0.3878  \n", "-0.3878  \r\r\n"),
+    ],
+    ids=["crlf", "cr", "bom", "no final line end", "mixed", "crs before lf"],
+)
+def test_line_ends_and_byte_order_mark_are_kept(text):
     traj = parse(text, "tum")
-    assert len(traj) == 3 and traj.lines.tolist() == [3, 4, 6]
-    out = format_trajectory(traj)
-    lines = out.splitlines()
-    assert lines[0] == "# ground truth trajectory" and lines[4] == "# a comment between poses"
-    assert lines[2] == "1305031102.175304 1.2334 -0.0113 1.6941 0.7907 0.4393 -0.177 -0.3879"  # the numbers read
-    np.testing.assert_array_equal(parse(out, "tum").poses, traj.poses)
+    assert format_trajectory(traj) == text
+    poses = traj.poses.copy()
+    poses[:, 2, 3] += 1.0
+    out = format_trajectory(traj.with_poses(poses))  # re-printed lines keep the line end of the line they replace
+    assert [line[len(line.rstrip("\r\n")) :] for line in out.splitlines(keepends=True)] == [
+        line[len(line.rstrip("\r\n")) :] for line in text.splitlines(keepends=True)
+    ]
+    assert out.startswith("\ufeff") == text.startswith("\ufeff")
+
+
+def test_a_line_that_no_longer_reads_as_the_trajectory_is_re_printed():
+    """The kept line of a pose is written only while it still gives the trajectory's numbers."""
+    traj = parse(TUM_TEXT, "tum")
+    later = replace(traj, timestamps=traj.timestamps + 1.0)
+    np.testing.assert_array_equal(parse(format_trajectory(later), "tum").timestamps, traj.timestamps + 1.0)
+    rows = [line for line in format_trajectory(later).splitlines() if line[:1].isdigit()]
+    assert (
+        rows[0] == f"{float(traj.timestamps[0]) + 1.0!r} 1.2334 -0.0113 1.6941 0.7907 0.4393 -0.177 -0.3879"
+    )  # numbers read
+    text = "#t,x,y,z,qw,qx,qy,qz,v\n1403636579758555392,1,2,3,1,0,0,0,0.50\n1403636579763555584,1,2,3,1,0,0,0,0.25\n"
+    eu = parse(text, "euroc")
+    assert format_trajectory(eu) == text
+    moved = replace(eu, columns=eu.columns * 2)
+    assert format_trajectory(moved).splitlines()[1] == "1403636579758555392,1.0,2.0,3.0,1.0,0.0,0.0,0.0,1.0"
+    shifted = replace(eu, stamps_ns=eu.stamps_ns + 1)
+    assert format_trajectory(shifted).splitlines()[2].startswith("1403636579763555585,")
 
 
 def test_euroc_keeps_nanoseconds_header_and_extra_columns():
@@ -141,7 +196,9 @@ def test_kitti_rotations_off_orthonormal_are_projected_and_reflections_refused()
         traj = parse_trajectory(good + off, "kitti", times=side([0, 1]))
     c = traj.poses[1, :3, :3]
     np.testing.assert_allclose(c.T @ c, np.eye(3), atol=1e-14)
-    assert format_trajectory(traj).splitlines()[1] == "1.002 0.0 0.0 1.0 0.0 1.0 0.0 2.0 0.0 0.0 1.0 3.0"  # as read
+    assert format_trajectory(traj).splitlines()[1] == "1.002 0 0 1 0 1 0 2 0 0 1 3"  # the line as read
+    moved = traj.with_poses(traj.poses @ se3.exp(np.array([0.0, 0, 1, 0, 0, 0])))
+    assert format_trajectory(moved).splitlines()[0] == "1.0 0.0 0.0 1.0 0.0 1.0 0.0 2.0 0.0 0.0 1.0 4.0"
     with pytest.raises(InputError, match=r":2: the 3x3 block is not a rotation: a reflection"):
         parse(good + "-1 0 0 1 0 1 0 2 0 0 1 3\n", "kitti", side([0, 1]))
     with pytest.raises(InputError, match=r":1: .*far from orthonormal"):
@@ -160,8 +217,7 @@ def test_g2o_trajectory_keeps_edges_and_other_lines():
     assert traj.format == "g2o" and traj.lines.tolist() == [1, 2, 3]
     np.testing.assert_array_equal(traj.timestamps, [0.0, 0.5, 1.0])
     out = format_trajectory(traj)
-    assert "EDGE_SE3:QUAT 0 1" in out and "FIX 0" in out
-    assert out.splitlines()[2] == "VERTEX_SE3:QUAT 2 2.0 0.1 0.0 0.0 0.0 0.0998334 0.9950042"
+    assert out == text  # the g2o writer's: every line not changed as read
     moved = traj.with_poses(traj.poses @ se3.exp(np.array([0, 0, 0.5, 0, 0, 0])))
     again = parse(format_trajectory(moved), "g2o", side([0.0, 0.5, 1.0]))
     np.testing.assert_allclose(again.poses, moved.poses, atol=1e-15)
@@ -231,7 +287,7 @@ def test_undetectable_format_is_a_one_line_error():
         ("kitti", "1 0 0 0 0 1 0 0 0 0 1\n", ":1:", "KITTI needs 12 fields"),
         ("euroc", "1,0,0,0,1,0,0\n", ":1:", "at least 8 comma-separated fields"),
         ("euroc", "1,0,0,0,1,0,0,0\n2,0,0,0,1,0,0,0,5\n", ":2:", "the 8 fields of the first"),
-        ("euroc", "1.5,0,0,0,1,0,0,0\n", ":1:", "not a whole number of nanoseconds"),
+        ("euroc", "1,0,0,0,1,0,0,0\n1.5,0,0,0,1,0,0,0\n", ":2:", "EuRoC timestamps are integer nanoseconds; got 1.5"),
     ],
 )
 def test_malformed_lines_name_file_line_and_reason(fmt, text, where, reason):
@@ -242,6 +298,66 @@ def test_malformed_lines_name_file_line_and_reason(fmt, text, where, reason):
     assert message.startswith("f.txt" + where), message
     assert reason in message, message
     assert "\n" not in message
+
+
+@pytest.mark.parametrize(
+    "stamp, reason",
+    [
+        ("1403636579758555168.5", "EuRoC timestamps are integer nanoseconds; got 1403636579758555168.5"),
+        ("1403636579758555168.0", "integer nanoseconds; got 1403636579758555168.0"),
+        ("1.403636579758555e18", "integer nanoseconds; got 1.403636579758555e18"),
+        ("1403636580e9", "integer nanoseconds; got 1403636580e9"),
+        ("1403636579.758555", "integer nanoseconds; got 1403636579.758555 (seconds? TUM files"),
+        ("9223372036854775808", "EuRoC timestamp 9223372036854775808 ns is out of the int64 range"),
+    ],
+)
+def test_euroc_timestamps_are_integer_nanoseconds(stamp, reason):
+    """One rule: an integer (digits, a sign) within int64, kept exactly; anything else refused at its line."""
+    text = f"#t,x,y,z,qw,qx,qy,qz\n1403636579758555167,0,0,0,1,0,0,0\n{stamp},1,0,0,1,0,0,0\n"
+    with pytest.raises(InputError) as info:
+        parse(text, "euroc", name="gt.csv")
+    assert str(info.value).startswith("gt.csv:3: ") and reason in str(info.value), str(info.value)
+    ok = "#t\n1403636579758555167,0,0,0,1,0,0,0\n+1403636579758555168,1,0,0,1,0,0,0\n"
+    traj = parse(ok, "euroc")
+    assert traj.stamps_ns.tolist() == [1403636579758555167, 1403636579758555168]  # exact beyond float precision
+    assert format_trajectory(traj) == ok
+    moved = traj.with_poses(se3.exp(np.array([0.25, 0, 0, 0, 0, 0])) @ traj.poses)
+    out = format_trajectory(moved)  # re-printed poses: the nanoseconds as integers, exactly
+    assert [line.split(",")[0] for line in out.splitlines()] == ["#t", "1403636579758555167", "1403636579758555168"]
+    assert parse(out, "euroc").stamps_ns.tolist() == traj.stamps_ns.tolist()
+
+
+@pytest.mark.parametrize(
+    "name, text, fmt, where, hints",
+    [
+        (
+            "gt.tum",
+            "#t,x,y,z,qw,qx,qy,qz\n1403636579758555392,4.68,-1.78,0.78,0.53,-0.15,-0.82,-0.08\n",
+            None,
+            ":2:",
+            ["comma-separated (8 fields)", "TUM is blank-separated", "EuRoC CSV", ".csv", "--format euroc"],
+        ),
+        ("gt.tum", "0.0,1,2,3,0,0,0,1\n", None, ":1:", ["comma-separated", "EuRoC CSV", ".csv"]),
+        ("poses.kitti", "1,0,0,0,0,1,0,0,0,0,1,0\n", None, ":1:", ["comma-separated", "KITTI is blank-separated"]),
+        ("00.tum", "1 0 0 0 0 1 0 0 0 0 1 0\n", None, ":1:", ["found 12", "KITTI pose", ".kitti", "--format kitti"]),
+        ("a.kitti", "0.0 1 2 3 0 0 0 1\n", None, ":1:", ["found 8", "TUM pose", ".tum", "--format tum"]),
+        ("a.kitti", " ".join(["1", "0", "0", "0"] * 4) + "\n", None, ":1:", ["16 numbers: a 4x4 matrix?"]),
+        ("a.csv", "0.0 1 2 3 0 0 0 1\n", None, ":1:", ["found 1", "blank-separated, 8 fields: a TUM file"]),
+        ("a.tum", "VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\n", None, ":1:", ["a g2o line", ".g2o"]),
+        ("a.csv", "timestamp,x,y,z,qw,qx,qy,qz\n1,0,0,0,1,0,0,0\n", None, ":1:", ["a header line?", "'#'"]),
+        ("a.csv", "1305031098.6659,1,2,3,1,0,0,0\n", None, ":1:", ["integer nanoseconds", "seconds? TUM"]),
+        ("a.tum", "1 2 3 0 0 0 1\n", None, ":1:", ["found 7", "a pose without its time?"]),
+    ],
+)
+def test_a_file_of_another_formats_shape_says_which_format_it_looks_like(tmp_path, name, text, fmt, where, hints):
+    path = tmp_path / name
+    path.write_text(text)
+    with pytest.raises(InputError) as info:
+        quiet(read_trajectory, path, fmt, timestamps=None)
+    message = str(info.value)
+    assert message.startswith(str(path) + where) and "\n" not in message, message
+    for hint in hints:
+        assert hint in message, message
 
 
 def test_quaternions_off_unit_are_normalised_with_a_warning_past_the_threshold():
@@ -268,7 +384,8 @@ def test_duplicate_timestamps_refused_merged_or_dropped():
     with pytest.warns(InputWarning, match="dropped"):
         dropped = parse_trajectory(text, "tum", duplicates="drop-later")
     assert len(dropped) == 3 and dropped.poses[1, 0, 3] == 0.0 and dropped.lines.tolist() == [1, 2, 4]
-    assert format_trajectory(dropped).splitlines()[1] == "1.0 0.0 0.0 0.0 0.0 0.0 0.0 1.0"
+    assert format_trajectory(dropped) == "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n2 3 0 0 0 0 0 1\n"  # kept lines as read
+    assert format_trajectory(merged).splitlines()[1] == "1.0 1.0 0.0 0.0 0.0 0.0 0.0 1.0"  # a made pose: re-printed
     ns = "1,0,0,0,1,0,0,0\n1,1,0,0,1,0,0,0\n"
     with pytest.raises(InputError, match=r":2: duplicate timestamp 1 ns"):
         parse_trajectory(ns, "euroc")

@@ -8,7 +8,7 @@ format   a data line                                                 time
 tum      ``t tx ty tz qx qy qz qw`` (blank separated)                 seconds, first field
 kitti    ``r11 r12 r13 tx r21 r22 r23 ty r31 r32 r33 tz`` (3x4 rows)  a side file (one number a
                                                                      line, seconds), or the index
-euroc    ``t_ns, px, py, pz, qw, qx, qy, qz[, more columns]``         nanoseconds (integers)
+euroc    ``t_ns, px, py, pz, qw, qx, qy, qz[, more columns]``         integer nanoseconds
 g2o      ``VERTEX_SE3:QUAT id x y z qx qy qz qw`` (read with          a side file, or the index
          posegraph.io.g2o; edges and other lines kept)
 =======  ==========================================================  ===========================
@@ -16,29 +16,54 @@ g2o      ``VERTEX_SE3:QUAT id x y z qx qy qz qw`` (read with          a side fil
 Without a side file, KITTI and g2o poses get the times ``i / rate`` (``rate``
 10 Hz by default, KITTI's), and ``Trajectory.timed`` is False.
 
-Lines starting with ``#`` (TUM comments, the EuRoC header) are kept with their
-line numbers and written back in place into a file of the format read (a file
-written in another format gets that format's header, EuRoC's column names, or
-none); blank lines are not kept.  EuRoC
-columns after the quaternion (velocity, biases) are kept as numbers and written
-back unchanged.  CRLF line ends, tabs, a UTF-8 byte-order mark and gzip are read.
+What is written back (TUM, KITTI, EuRoC; a g2o file is written by
+``posegraph.io.g2o.format_g2o``, which keeps its own lines):
+
+- Written in the format read, every line the reader did not take as a pose
+  (comments, the EuRoC header, blank and blank-looking lines) is written
+  byte for byte in its place, its line end included; so is every pose line
+  that still reads as the trajectory's time, pose and EuRoC columns (a pose
+  not changed).  A changed pose's line is written in the format's canonical
+  form, ``repr`` of every float (full precision), blank- or comma-separated,
+  the times of TUM as ``repr`` of the seconds (from nanoseconds: exact
+  decimals), of EuRoC as integers; it keeps the line end of the line it
+  replaces.  So read -> write gives the very bytes read when nothing changed
+  (LF, CRLF, CR or mixed line ends, a byte-order mark, a last line without a
+  line end), and read -> write -> read the very same arrays always.
+- Poses dropped or merged (``duplicates``) lose their lines, with a warning.
+- Written in another format, the kept lines are not (they belong to their
+  format); the file gets that format's header (EuRoC's column names) or none,
+  the numbers of the unchanged poses as read where the formats share them
+  (TUM and EuRoC: the position and quaternion), and the line end of the
+  input's first line on every line (LF for a trajectory made in memory).
+- A trajectory at new times (``Trajectory.resampled``) keeps the comment
+  lines, first, and the line end and byte-order mark of the text read.
+- An EuRoC file not read from one (converted, or made in memory) gets the
+  column names as its first line, unless it has a comment line.
+
+EuRoC columns after the quaternion (velocity, biases) are kept as numbers
+and written back unchanged.  CRLF and CR line ends, tabs, a UTF-8 byte-order
+mark and gzip are read.
 
 Every malformed line raises :class:`posegraph.errors.InputError` naming the
 file, the line and the reason: a wrong field count, a field that is not a
-number or not finite, a quaternion far from unit norm (more than
-``QUAT_MAX`` off; nearer ones are normalised, with a warning past
-``QUAT_WARN``), a KITTI rotation that is not a rotation (far from orthonormal or
-a reflection; nearer ones are projected onto SO(3), with a warning past
-``ROT_WARN``), a timestamp earlier than the one before it, a duplicate
-timestamp (both line numbers; unless ``duplicates="merge"`` averages the poses
-of one time or ``"drop-later"`` keeps the first), a side file whose count of
-times differs from the count of poses.
+number or not finite, an EuRoC timestamp that is not an integer (digits, no
+decimal point or exponent, within int64), a quaternion far from unit norm
+(more than ``QUAT_MAX`` off; nearer ones are normalised, with a warning past
+``QUAT_WARN``), a KITTI rotation that is not a rotation (far from
+orthonormal or a reflection; nearer ones are projected onto SO(3), with a
+warning past ``ROT_WARN``), a timestamp earlier than the one before it, a
+duplicate timestamp (both line numbers; unless ``duplicates="merge"``
+averages the poses of one time or ``"drop-later"`` keeps the first), a side
+file whose count of times differs from the count of poses.  A line of
+another format's shape says which format it looks like (comma-separated in
+a TUM or KITTI file: EuRoC CSV; 12 fields in a TUM file: KITTI; 8 in a
+KITTI file: TUM; blank-separated in an EuRoC file; a g2o tag; a header
+without ``#``; a time in seconds in an EuRoC file).
 
 Numbers are parsed in bulk (``numpy.loadtxt`` per file); the line at fault is
-looked for only on the error path.  The writer writes ``repr`` of every float
-(full precision) and the numbers read for every pose that was not changed, so
-read -> write -> read gives the very same arrays; EuRoC times stay int64
-nanoseconds throughout.  Writes are atomic.
+looked for only on the error path.  EuRoC times stay int64 nanoseconds
+throughout.  Writes are atomic.
 """
 
 from __future__ import annotations
@@ -55,9 +80,9 @@ import numpy as np
 
 from ..errors import InputError, InputWarning, warn
 from ..lie import rotations as rot
-from ..trajectory.model import Trajectory
+from ..trajectory.model import SourceLines, Trajectory
 from .atomic import write_bytes
-from .text import Source, load_text, split_lines
+from .text import Source, line_starts, load_text, split_lines
 
 __all__ = [
     "Trajectory",
@@ -89,6 +114,8 @@ DUPLICATES = ("error", "merge", "drop-later")  # what read_trajectory does with 
 _FIELDS = {"tum": 8, "kitti": 12}
 _EUROC_MIN = 8
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?|nan|inf|infinity)\Z", re.I | re.A)
+_INTEGER = re.compile(r"[+-]?\d+\Z", re.A)
+_BLANKS = str.maketrans("\t\r\v\f", "    ")  # what split_lines turns into blanks for parsing
 EUROC_HEADER = "#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z []"
 
 
@@ -195,9 +222,7 @@ def parse_trajectory(
         data, extra = [], []
         for k, s in enumerate(plines):
             st = s.strip()
-            if not st:
-                continue
-            if st.startswith("#"):
+            if not st or st.startswith("#"):  # blank lines and comments: kept in place
                 extra.append((k + 1, lines[k]))
             else:
                 data.append(k)
@@ -206,11 +231,12 @@ def parse_trajectory(
         traj = {"tum": _parse_tum, "kitti": _parse_kitti, "euroc": _parse_euroc}[format](
             name, plines, data, tuple(extra), times, rate
         )
+        traj = replace(traj, text_lines=SourceLines(text, line_starts(text, lines)))
     return _check_times(traj, duplicates)
 
 
 def _parse_tum(name, plines, data, extra, times, rate) -> Trajectory:
-    arr = _parse_numbers(name, plines, data, 8, "TUM needs 8 fields (t tx ty tz qx qy qz qw)")
+    arr = _parse_numbers(name, plines, data, 8, "TUM needs 8 fields (t tx ty tz qx qy qz qw)", fmt="tum")
     lines = np.asarray(data, dtype=np.intp) + 1
     poses, notes = _quaternion_poses(name, lines, arr[:, 1:4], arr[:, 4:8])
     return Trajectory(
@@ -226,13 +252,13 @@ def _parse_euroc(name, plines, data, extra, times, rate) -> Trajectory:
             name,
             data[0] + 1,
             f"EuRoC needs at least {_EUROC_MIN} comma-separated fields "
-            f"(t_ns, px, py, pz, qw, qx, qy, qz), found {width}",
+            f"(t_ns, px, py, pz, qw, qx, qy, qz), found {width}" + _hint("euroc", rows[0]),
         )
     arr = _parse_numbers(
-        name, plines, data, width, f"EuRoC: every line needs the {width} fields of the first", delimiter=","
+        name, plines, data, width, f"EuRoC: every line needs the {width} fields of the first", ",", "euroc"
     )
     lines = np.asarray(data, dtype=np.intp) + 1
-    ns = _parse_ns(name, rows, data, arr[:, 0])
+    ns = _parse_ns(name, rows, data)
     q_xyzw = arr[:, [5, 6, 7, 4]]
     poses, notes = _quaternion_poses(name, lines, arr[:, 1:4], q_xyzw)
     params = np.concatenate([arr[:, 1:4], q_xyzw], axis=1)
@@ -241,25 +267,40 @@ def _parse_euroc(name, plines, data, extra, times, rate) -> Trajectory:
     return Trajectory(t, poses, "euroc", name, lines, ns, params, columns, extra, warnings=tuple(notes))
 
 
-def _parse_ns(name: str, rows: list[str], data: list[int], as_float: np.ndarray) -> np.ndarray:
-    """EuRoC times as exact int64 nanoseconds (integers as written; integral floats rounded)."""
+def _parse_ns(name: str, rows: list[str], data: list[int]) -> np.ndarray:
+    """EuRoC times as exact int64 nanoseconds: integers as written (digits, an optional sign), nothing else."""
+    firsts = [r.split(",", 1)[0] for r in rows]
+    ns = _int64s(firsts)
+    if ns is not None:
+        return ns
+    for k, tok in zip(data, firsts):
+        tok = tok.strip()
+        if not _INTEGER.match(tok):
+            seconds = abs(float(tok)) < 1e11 and "." in tok  # a finite number: _parse_numbers checked the fields
+            raise InputError(
+                name,
+                k + 1,
+                f"EuRoC timestamps are integer nanoseconds; got {_cut(tok)}"
+                + (" (seconds? TUM files have their times in seconds, blank-separated)" if seconds else ""),
+            )
+        if not -(2**63) <= int(tok) < 2**63:
+            raise InputError(name, k + 1, f"EuRoC timestamp {_cut(tok)} ns is out of the int64 range")
+    raise InputError(name, data[0] + 1, "EuRoC timestamps: cannot read them as integers")  # not reached
+
+
+def _int64s(tokens: list[str]) -> np.ndarray | None:
+    """The tokens as int64 in one loadtxt call (digits and a sign only), or None if one is not."""
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            ns = np.loadtxt([r.split(",", 1)[0] for r in rows], dtype=np.int64, ndmin=1)
-        if ns.shape == (len(rows),):
-            return ns
+            ns = np.loadtxt(tokens, dtype=np.int64, comments=None, ndmin=1)
     except (ValueError, OverflowError):
-        pass
-    bad = np.nonzero((as_float != np.round(as_float)) | (np.abs(as_float) >= 2.0**63))[0]
-    if bad.size:
-        tok = rows[bad[0]].split(",", 1)[0].strip()
-        raise InputError(name, data[bad[0]] + 1, f"EuRoC timestamp {_show(tok)} is not a whole number of nanoseconds")
-    return np.round(as_float).astype(np.int64)
+        return None
+    return ns if ns.shape == (len(tokens),) else None
 
 
 def _parse_kitti(name, plines, data, extra, times, rate) -> Trajectory:
-    arr = _parse_numbers(name, plines, data, 12, "KITTI needs 12 fields (the 3x4 matrix [R t] by rows)")
+    arr = _parse_numbers(name, plines, data, 12, "KITTI needs 12 fields (the 3x4 matrix [R t] by rows)", fmt="kitti")
     lines = np.asarray(data, dtype=np.intp) + 1
     m = arr.reshape(-1, 3, 4)
     c, notes = _project_rotations(name, lines, m[:, :, :3])
@@ -320,11 +361,10 @@ def _side_times(name: str, n: int, times, rate: float) -> tuple[np.ndarray, bool
     label, t, lines = times
     if t.size != n:
         raise InputError(label, None, f"{t.size} timestamps for the {n} poses of {name}: one a line, one per pose")
-    step = np.diff(t)
-    bad = np.nonzero(step <= 0)[0]
+    bad = np.nonzero(t[1:] <= t[:-1])[0]
     if bad.size:
         k = bad[0] + 1
-        how = "the same as" if step[bad[0]] == 0 else "earlier than"
+        how = "the same as" if t[k] == t[k - 1] else "earlier than"
         raise InputError(
             label,
             lines[k],
@@ -334,9 +374,15 @@ def _side_times(name: str, n: int, times, rate: float) -> tuple[np.ndarray, bool
 
 
 def _parse_numbers(
-    name: str, plines: list[str], ks: list[int], width: int, what: str, delimiter: str | None = None
+    name: str,
+    plines: list[str],
+    ks: list[int],
+    width: int,
+    what: str,
+    delimiter: str | None = None,
+    fmt: str | None = None,
 ) -> np.ndarray:
-    """(len(ks), width) finite numbers of lines ks: one loadtxt call on the good path."""
+    """(len(ks), width) finite numbers of lines ks: one loadtxt call on the good path; ``fmt`` for hints."""
     rows = [plines[k] for k in ks]
     arr = None
     try:
@@ -346,7 +392,7 @@ def _parse_numbers(
     except ValueError:
         pass
     if arr is None or arr.shape != (len(ks), width) or not np.isfinite(arr).all():
-        _find_bad(name, rows, ks, width, what, delimiter)
+        _find_bad(name, rows, ks, width, what, delimiter, fmt)
         arr = np.array([[float(x) for x in _tokens(r, delimiter)] for r in rows], dtype=float).reshape(len(ks), width)
     return arr
 
@@ -355,23 +401,64 @@ def _tokens(row: str, delimiter: str | None) -> list[str]:
     return row.split() if delimiter is None else [tok.strip() for tok in row.split(delimiter)]
 
 
-def _find_bad(name: str, rows: list[str], ks: list[int], width: int, what: str, delimiter: str | None) -> None:
-    """Raise InputError at the first bad line (error path only)."""
+def _find_bad(
+    name: str, rows: list[str], ks: list[int], width: int, what: str, delimiter: str | None, fmt: str | None
+) -> None:
+    """Raise InputError at the first bad line (error path only), with a hint at the format it looks like."""
     for k, row in zip(ks, rows):
         toks = _tokens(row, delimiter)
+        if fmt in ("tum", "kitti") and "," in row:  # a line of another format first: its count says little
+            raise InputError(name, k + 1, _comma_message(fmt, row))
         if len(toks) != width:
             if width == 1:
                 raise InputError(name, k + 1, f"expected {what}, one number a line, found {len(toks)} fields")
-            raise InputError(name, k + 1, f"{what}, found {len(toks)}")
+            raise InputError(name, k + 1, f"{what}, found {len(toks)}" + _hint(fmt, row))
         for c, tok in enumerate(toks):
             if not _NUMBER.match(tok):
-                raise InputError(name, k + 1, f"field {c + 1} ({_show(tok)}) is not a number")
+                first = k == ks[0] and c == 0 and tok[:1].isalpha()
+                raise InputError(name, k + 1, f"field {c + 1} ({_show(tok)}) is not a number" + _hint(fmt, row, first))
             if not math.isfinite(float(tok)):
                 raise InputError(name, k + 1, f"field {c + 1} ({_show(tok)}) is not finite")
 
 
+_SHAPES = {  # (format read, fields found) -> what such a line is
+    ("tum", 12): "12 numbers are a KITTI pose (the 3x4 [R t] by rows): name the file .kitti or use --format kitti",
+    ("tum", 7): "a pose without its time? TUM lines are t tx ty tz qx qy qz qw",
+    ("kitti", 8): "8 numbers are a TUM pose (t tx ty tz qx qy qz qw): name the file .tum or use --format tum",
+    ("euroc", 8): "the line is blank-separated, 8 fields: a TUM file (name it .tum or use --format tum)?",
+    ("euroc", 12): "the line is blank-separated, 12 fields: a KITTI file (name it .kitti or use --format kitti)?",
+}
+
+
+def _hint(fmt: str | None, row: str, first_word: bool = False) -> str:
+    """'; ' and what a line of the wrong shape suggests (another format, a header), or '' (error path only)."""
+    words = row.split()
+    if fmt is None:  # a timestamps file
+        return ""
+    if words and words[0].startswith(("VERTEX", "EDGE", "FIX")):
+        return "; this is a g2o line: name the file .g2o or use --format g2o"
+    if first_word:
+        return "; a header line? comment lines start with '#'"
+    if len(words) == 16 and fmt in ("tum", "kitti"):
+        return "; 16 numbers: a 4x4 matrix? KITTI lines hold its top three rows (12 numbers)"
+    shape = _SHAPES.get((fmt, len(words)))
+    return "; " + shape if shape else ""
+
+
+def _comma_message(fmt: str, row: str) -> str:
+    return (
+        f"the line is comma-separated ({row.count(',') + 1} fields) and {fmt.upper()} is blank-separated: "
+        "comma-separated poses are EuRoC CSV (t_ns, px, py, pz, qw, qx, qy, qz): name the file .csv "
+        "or use --format euroc"
+    )
+
+
 def _show(tok: str) -> str:
-    return repr(tok if len(tok) <= 24 else tok[:21] + "...")
+    return repr(_cut(tok))
+
+
+def _cut(tok: str) -> str:
+    return tok if len(tok) <= 24 else tok[:21] + "..."
 
 
 def _warn_all(notes: list[str]) -> list[str]:
@@ -382,7 +469,8 @@ def _warn_all(notes: list[str]) -> list[str]:
 
 def _quaternion_poses(name: str, lines: np.ndarray, t: np.ndarray, q_xyzw: np.ndarray) -> tuple[np.ndarray, list[str]]:
     """Poses from translations and [x y z w] quaternions, normalised as GTSAM does; checks the norms."""
-    q, norm = rot.normalise_quaternion(q_xyzw)
+    with np.errstate(over="ignore", invalid="ignore"):  # huge numbers: an infinite norm, refused below
+        q, norm = rot.normalise_quaternion(q_xyzw)
     dev = np.abs(norm - 1.0)
     bad = np.nonzero(~(dev <= QUAT_MAX))[0]
     if bad.size:
@@ -399,9 +487,10 @@ def _quaternion_poses(name: str, lines: np.ndarray, t: np.ndarray, q_xyzw: np.nd
 
 def _project_rotations(name: str, lines: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, list[str]]:
     """Rotations as read where orthonormal to 1e-12, else the nearest rotation (SVD); checks how far off."""
-    gram = np.swapaxes(c, 1, 2) @ c
-    dev = np.abs(gram - np.eye(3)).max(axis=(1, 2))
-    det = np.linalg.det(c)
+    with np.errstate(over="ignore", invalid="ignore"):  # huge numbers: far from orthonormal, refused below
+        gram = np.swapaxes(c, 1, 2) @ c
+        dev = np.abs(gram - np.eye(3)).max(axis=(1, 2))
+        det = np.linalg.det(c)
     bad = np.nonzero(~(dev <= ROT_MAX) | ~(det > 0))[0]
     if bad.size:
         b = bad[0]
@@ -435,8 +524,7 @@ def _check_times(traj: Trajectory, duplicates: str) -> Trajectory:
     """Times must increase; poses sharing a time are refused, merged or dropped (``duplicates``)."""
     t, name = traj.timestamps, traj.source
     key = traj.stamps_ns if traj.stamps_ns is not None else t
-    step = np.diff(key)
-    back = np.nonzero(step < 0)[0]
+    back = np.nonzero(key[1:] < key[:-1])[0]  # compared, not subtracted: int64 differences can wrap
     if back.size:
         k = back[0] + 1
         raise InputError(
@@ -445,7 +533,8 @@ def _check_times(traj: Trajectory, duplicates: str) -> Trajectory:
             f"timestamp {_time_text(traj, k)} is earlier than the one before it "
             f"({_time_text(traj, k - 1)}, {_where(traj, k - 1)}): timestamps must increase",
         )
-    same = np.nonzero(step == 0)[0]
+    step_zero = key[1:] == key[:-1]
+    same = np.nonzero(step_zero)[0]
     if not same.size:
         return traj
     k = same[0] + 1
@@ -457,7 +546,7 @@ def _check_times(traj: Trajectory, duplicates: str) -> Trajectory:
             f"{_where(traj, k - 1)}); {same.size} poses share a time with the one "
             "before: use --duplicates merge or drop-later",
         )
-    first = np.concatenate([[True], step != 0])
+    first = np.concatenate([[True], ~step_zero])
     group = np.cumsum(first) - 1
     keep = np.nonzero(first)[0]
     poses = traj.poses[keep].copy()
@@ -535,16 +624,23 @@ def _unchanged(traj: Trajectory, fmt: str) -> np.ndarray:
     return ok & (again == traj.poses).all(axis=(1, 2))
 
 
-def _pose_params(traj: Trajectory, fmt: str) -> np.ndarray:
-    """The numbers to write per pose: as read where unchanged, else from the pose."""
-    poses = traj.poses
+def _pose_params(traj: Trajectory, fmt: str, rows: np.ndarray, same: np.ndarray) -> np.ndarray:
+    """The numbers to write for poses ``rows``: as read where unchanged (``same``), else from the pose,
+    a quaternion on the side (sign) of the one read, if any."""
+    poses = traj.poses[rows]
     if fmt == "kitti":
         out = poses[:, :3, :4].reshape(-1, 12).copy()
     else:
         out = np.concatenate([poses[:, :3, 3], rot.matrix_to_quaternion(poses[:, :3, :3])], axis=1)
-    same = _unchanged(traj, fmt)
-    if same.any():
-        out[same] = traj.params[same]
+        p = traj.params
+        read = p[rows] if p is not None and traj.format != "kitti" and p.shape == (len(traj), 7) else None
+        if read is not None:
+            with np.errstate(invalid="ignore"):  # NaN rows (merged poses): no side to keep
+                flip = np.einsum("ij,ij->i", out[:, 3:], read[:, 3:]) < 0
+            out[flip, 3:] *= -1.0
+    keep = same[rows]
+    if keep.any():
+        out[keep] = traj.params[rows[keep]]
     return out
 
 
@@ -556,13 +652,87 @@ def _seconds_text(traj: Trajectory) -> list[str]:
 
 
 def _nanoseconds(traj: Trajectory) -> list[int]:
+    """EuRoC times: the nanoseconds read, or the decimal seconds exactly in nanoseconds (int64; ValueError if not)."""
     if traj.stamps_ns is not None:
         return traj.stamps_ns.tolist()
+    far = np.nonzero(~(np.abs(traj.timestamps) < 9.2e9))[0]
+    if far.size:
+        raise ValueError(f"cannot write time {traj.timestamps[far[0]]!r} s as int64 nanoseconds (pose {far[0]})")
     return [int((Decimal(repr(float(v))) * 1_000_000_000).to_integral_value()) for v in traj.timestamps.tolist()]
 
 
+def _source_index(traj: Trajectory, src: SourceLines | None) -> np.ndarray | None:
+    """(n,) the 0-based line of the text read that each pose came from, or None (no text, or no lines)."""
+    n = len(traj)
+    if src is None or traj.lines is None or len(traj.lines) != n:
+        return None
+    at = np.asarray(traj.lines, dtype=np.int64) - 1
+    if n and (at.min() < 0 or at.max() >= src.num_lines):
+        return None
+    return at
+
+
+def _as_read(traj: Trajectory, fmt: str, unchanged: np.ndarray, src: SourceLines, at: np.ndarray) -> np.ndarray:
+    """(n,) True where the pose's line as read (line ``at`` of ``src``) can be written back byte for byte:
+    the pose the one its numbers give (``unchanged``), and the line read again gives the very time,
+    numbers and EuRoC columns the trajectory holds (so a replaced time or column is never written stale)."""
+    ok = unchanged.copy()
+    idx = np.nonzero(ok)[0]
+    if not idx.size:
+        return ok
+    rows = [src.line(k).rstrip("\r\n").translate(_BLANKS) for k in at[idx].tolist()]
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            arr = np.loadtxt(rows, dtype=float, comments=None, delimiter="," if fmt == "euroc" else None, ndmin=2)
+    except ValueError:
+        return np.zeros_like(ok)
+    if arr.shape[0] != idx.size:
+        return np.zeros_like(ok)
+    if fmt == "kitti":
+        same = (arr == traj.params[idx]).all(axis=1) if arr.shape[1] == 12 else False
+    elif fmt == "tum":
+        same = (arr[:, 0] == traj.timestamps[idx]) & (arr[:, 1:] == traj.params[idx]).all(axis=1)
+    else:
+        same = _euroc_as_read(traj, idx, rows, arr)
+    ok[idx] = same
+    return ok
+
+
+def _euroc_as_read(traj: Trajectory, idx: np.ndarray, rows: list[str], arr: np.ndarray) -> np.ndarray | bool:
+    """Rows idx of an EuRoC trajectory whose lines ``rows`` (read as ``arr``) give its nanoseconds,
+    numbers and columns."""
+    cols = traj.columns
+    width = _EUROC_MIN + (0 if cols is None else cols.shape[1])
+    ns = _int64s([r.split(",", 1)[0] for r in rows])
+    if arr.shape[1] != width or ns is None or traj.stamps_ns is None or (cols is not None and len(cols) != len(traj)):
+        return False
+    same = (ns == traj.stamps_ns[idx]) & (arr[:, [1, 2, 3, 5, 6, 7, 4]] == traj.params[idx]).all(axis=1)
+    if cols is not None:
+        same &= (arr[:, _EUROC_MIN:] == cols[idx]).all(axis=1)
+    return same
+
+
+def _canonical(traj: Trajectory, fmt: str, rows: np.ndarray, same: np.ndarray) -> list[str]:
+    """The lines of poses ``rows`` in the format's own form (numbers as read where unchanged, else repr)."""
+    params = _pose_params(traj, fmt, rows, same).tolist()
+    if fmt == "kitti":
+        return [" ".join(map(repr, p)) for p in params]
+    if fmt == "tum":
+        seconds = _seconds_text(traj)
+        return [f"{seconds[k]} " + " ".join(map(repr, p)) for k, p in zip(rows.tolist(), params)]
+    cols = traj.columns if traj.columns is not None and traj.columns.shape[0] == len(traj) else None
+    extra = cols[rows].tolist() if cols is not None else [[]] * rows.size
+    ns = _nanoseconds(traj)
+    return [
+        f"{ns[k]}," + ",".join(map(repr, [p[0], p[1], p[2], p[6], p[3], p[4], p[5]] + c))
+        for k, p, c in zip(rows.tolist(), params, extra)
+    ]
+
+
 def format_trajectory(traj: Trajectory, format: str | None = None) -> str:
-    """The text of a trajectory in ``format`` (default: the one it was read in); see write_trajectory."""
+    """The text of a trajectory in ``format`` (default: the one it was read in); see the module notes
+    for what is kept byte for byte and write_trajectory."""
     fmt = format or traj.format
     if fmt not in FORMATS:
         raise ValueError(f"unknown format {fmt!r}: expected one of {', '.join(FORMATS)}")
@@ -571,35 +741,63 @@ def format_trajectory(traj: Trajectory, format: str | None = None) -> str:
         raise ValueError(f"cannot write a non-finite pose (pose {int(np.argmax(bad))})")
     if fmt == "g2o":
         return _format_g2o(traj)
-    params = _pose_params(traj, fmt).tolist()
-    if fmt == "tum":
-        texts = [f"{t} " + " ".join(map(repr, p)) for t, p in zip(_seconds_text(traj), params)]
-    elif fmt == "kitti":
-        texts = [" ".join(map(repr, p)) for p in params]
+    src = traj.text_lines if fmt == traj.format else None  # kept lines go back into a file of their format
+    newline = traj.text_lines.newline if traj.text_lines is not None else "\n"
+    at = _source_index(traj, src)
+    same = _unchanged(traj, fmt)
+    verbatim = _as_read(traj, fmt, same, src, at) if at is not None else np.zeros(len(traj), dtype=bool)
+    redo = np.nonzero(~verbatim)[0]
+    ends = [newline] * redo.size if at is None else src.ends(at[redo].tolist())
+    lines = [line + end for line, end in zip(_canonical(traj, fmt, redo, same), ends)]  # its line's line end
+    if redo.size == len(traj):
+        texts = lines
     else:
-        cols = traj.columns.tolist() if traj.columns is not None and traj.columns.shape[0] == len(traj) else None
-        texts = []
-        for k, (ns, p) in enumerate(zip(_nanoseconds(traj), params)):
-            fields = [p[0], p[1], p[2], p[6], p[3], p[4], p[5]] + (cols[k] if cols else [])
-            texts.append(f"{ns}," + ",".join(map(repr, fields)))
-    extra = list(traj.extra) if fmt == traj.format else []  # kept lines go back into a file of their format
-    if fmt == "euroc" and not extra:
-        extra = [(0, EUROC_HEADER)]
-    return _merge_lines(texts, traj.lines, extra)
+        texts = src.lines(at.tolist())
+        for k, line in zip(redo.tolist(), lines):
+            texts[k] = line
+    extra = [(line, _kept_line(src, line, text, newline)) for line, text in traj.extra] if fmt == traj.format else []
+    if fmt == "euroc" and _needs_header(traj, extra):
+        extra = [(0, EUROC_HEADER + newline)] + extra
+    return (src.bom if src is not None else "") + _merge_lines(texts, traj.lines, extra, newline)
 
 
-def _merge_lines(texts: list[str], lines: np.ndarray | None, extra) -> str:
-    """Pose lines and kept lines in source order (kept lines without a place go first)."""
+def _kept_line(src: SourceLines | None, line: int, text: str, newline: str) -> str:
+    """A kept line as read, line end included, if it is the source's line ``line``; else ``text`` and a line end."""
+    if src is not None and 1 <= line <= src.num_lines:
+        raw = src.line(line - 1)
+        if raw.rstrip("\r\n") == text:
+            return raw
+    return text + newline
+
+
+def _needs_header(traj: Trajectory, extra: list[tuple[int, str]]) -> bool:
+    """An EuRoC file gets the column names unless it was read from one (kept as it was) or has a comment."""
+    if traj.format == "euroc" and traj.text_lines is not None:
+        return False
+    return not any(text.lstrip().startswith("#") for _, text in extra)
+
+
+def _merge_lines(texts: list[str], lines: np.ndarray | None, extra, newline: str = "\n") -> str:
+    """Pose lines and kept lines (each with its line end) in source order, kept lines without a place
+    first; a line without a line end that is not the last gets ``newline``."""
     n = len(texts)
     pk = np.zeros(n) if lines is None or len(lines) != n else np.asarray(lines, dtype=float)
     if (pk <= 0).any():
         pk = np.arange(1, n + 1, dtype=float) + (max((line for line, _ in extra), default=0))
-    xk = np.array([line for line, _ in extra], dtype=float)
-    keys = np.concatenate([xk, pk])
-    kind = np.concatenate([np.zeros(len(extra)), np.ones(n)])
-    order = np.lexsort((np.arange(keys.size), kind, keys))
-    allt = [text for _, text in extra] + texts
-    return "".join(allt[i] + "\n" for i in order.tolist())
+    if extra or not (np.diff(pk) > 0).all():
+        xk = np.array([line for line, _ in extra], dtype=float)
+        keys = np.concatenate([xk, pk])
+        kind = np.concatenate([np.zeros(len(extra)), np.ones(n)])
+        order = np.lexsort((np.arange(keys.size), kind, keys))
+        allt = [text for _, text in extra] + texts
+        texts = [allt[i] for i in order.tolist()]
+    if not all(map(_has_end, texts[:-1])):
+        texts = [text if _has_end(text) else text + newline for text in texts[:-1]] + texts[-1:]
+    return "".join(texts)
+
+
+def _has_end(text: str) -> bool:
+    return text[-1:] in ("\n", "\r")
 
 
 def _format_g2o(traj: Trajectory) -> str:

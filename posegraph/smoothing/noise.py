@@ -36,11 +36,17 @@ the ``Q`` of least risk, summed over the pieces, wins.  The body-frame paths:
   (``posegraph.smoothing.smoother`` later tries the translation PSDs again along
   the smoothed trajectory's own rotations.)
 
-Each PSD is then kept within 1e-4 of the largest of its group (translation,
-rotation), which the solver needs for a well-conditioned system.  The
-smoothing time of an axis, ``tau = lam^(1/4) dt`` (the Whittaker smoother's
-cut-off period over 2 pi), sets the default keyframe spacing.  Only each
-piece's longest prefix of a fast FFT length (2^a 3^b 5^c) takes part.
+The smoothing time of an axis, ``tau = lam^(1/4) dt`` (the Whittaker
+smoother's cut-off period over 2 pi), sets the default keyframe spacing.  Each
+PSD is searched at or above the one whose smoothing time is the longest
+piece's duration (``psd_floor``: a longer smoothing time changes nothing but
+the conditioning; on short or nearly straight pieces the risk is flat below
+it and rounding ran the search down to the grid's end, 1e-16, where the
+solver stalls on a system too badly conditioned to improve), and kept within
+1e-4 of the largest of its group (translation, rotation), which the solver
+needs for a well-conditioned system.  Only pieces of at least ``MIN_POSES`` poses take part (the third
+differences and the risk estimate need a few samples), each with its longest
+prefix of a fast FFT length (2^a 3^b 5^c).
 """
 
 from __future__ import annotations
@@ -52,6 +58,7 @@ import numpy as np
 from posegraph.lie import so3
 
 __all__ = [
+    "MIN_POSES",
     "SIGMA_FLOOR",
     "Q_RATIO_FLOOR",
     "STAGE1_LAMBDA_FRACTION",
@@ -65,9 +72,11 @@ __all__ = [
     "smooth_series",
     "estimate_noise",
     "translation_psd",
+    "psd_floor",
     "with_smoothness",
 ]
 
+MIN_POSES = 8  # the fewest poses of a piece that is smoothed (and takes part in the noise estimate)
 SIGMA_FLOOR = 1e-9  # m and rad: below this, noise is taken as this (exact data)
 Q_RATIO_FLOOR = 1e-4  # a PSD is at least this times the largest of its group
 STAGE1_LAMBDA_FRACTION = 0.1  # rotations used to express translation in the body frame: lam_rot x this
@@ -290,16 +299,29 @@ def _lam(q: np.ndarray, sigma: np.ndarray, dt: float) -> np.ndarray:
     return 3.0 * sigma**2 / (2.0 * q * dt**3)
 
 
-def _choose_q(spectra: list[tuple[_Spectrum, float]], sigma: np.ndarray, order: int) -> np.ndarray:
-    """Per column, the PSD of least SURE summed over pieces: a coarse grid, then golden-section search."""
+def psd_floor(pieces: list[tuple[np.ndarray, np.ndarray]], sigma: np.ndarray) -> np.ndarray:
+    """The least PSD per axis (k,) for measurement sigmas (k,): the one whose smoothing time
+    ``lam^(1/4) dt`` is the duration of the longest piece, ``3 sigma^2 dt / (2 T^4)``."""
+    floors = [3.0 * sigma**2 * float(np.median(np.diff(t))) / (2.0 * float(t[-1] - t[0]) ** 4) for t, _ in pieces]
+    return np.min(floors, axis=0)
+
+
+def _choose_q(spectra: list[tuple[_Spectrum, float]], sigma: np.ndarray, order: int, floor: np.ndarray) -> np.ndarray:
+    """Per column, the PSD of least SURE summed over pieces, at least ``floor`` (``psd_floor``): a coarse
+    grid, then golden-section search.  Below the floor the risk is flat (smoother than the data span
+    changes nothing) and its rank-two (Woodbury) terms lose all precision, down to NaN: rounding would
+    pick the minimum there.  A risk that is not finite counts as infinite."""
     out = np.empty(sigma.size)
     for c in range(sigma.size):
 
         def total(log_q: np.ndarray, banded: bool = False, c: int = c) -> np.ndarray:
             q = 10.0 ** np.asarray(log_q, dtype=float)
-            return sum(spec.risk(_lam(q, sigma[c], dt), sigma[c], order, c, banded) for spec, dt in spectra)
+            with np.errstate(all="ignore"):
+                risk = sum(spec.risk(_lam(q, sigma[c], dt), sigma[c], order, c, banded) for spec, dt in spectra)
+            return np.where(np.isfinite(risk), risk, np.inf)
 
-        grid = _COARSE_LOG
+        low = float(np.log10(floor[c]))
+        grid = np.concatenate([[low], _COARSE_LOG[_COARSE_LOG > low]])
         k = int(np.argmin(total(grid, banded=True)))
         lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
         ratio = (np.sqrt(5.0) - 1.0) / 2.0
@@ -330,13 +352,11 @@ def estimate_noise(
     longest prefix of a fast FFT length takes part).  Also returns, per piece, a starting
     guess for the solver (n, 4, 4): rotations smoothed along ``theta`` and positions
     smoothed per world axis (None with ``relative``, and for a piece too short to take
-    part: fewer than 8 poses, when others have more).
+    part: fewer than ``MIN_POSES`` poses).  ValueError if no piece has ``MIN_POSES``.
     """
-    index = [k for k, (t, _) in enumerate(pieces) if t.size >= 8] or [
-        k for k, (t, _) in enumerate(pieces) if t.size >= 3
-    ]
+    index = [k for k, (t, _) in enumerate(pieces) if t.size >= MIN_POSES]
     if not index:
-        raise ValueError("noise estimation needs a piece of at least 3 poses")
+        raise ValueError(f"noise estimation needs a piece of at least {MIN_POSES} poses")
     usable = [pieces[k] for k in index]
     cut = [nice_length(t.size, up=False) for t, _ in usable]
     dts = [float(np.median(np.diff(t))) for t, _ in usable]
@@ -359,20 +379,21 @@ def estimate_noise(
     sigma_trans = max(float(sigma_trans), SIGMA_FLOOR)
     sigma_rot = max(float(sigma_rot), SIGMA_FLOOR)
     sig_t, sig_r = np.full(3, sigma_trans), np.full(3, sigma_rot)
+    floor_t, floor_r = psd_floor(usable, sig_t), psd_floor(usable, sig_r)
 
     if relative:
-        q_r = _choose_q([(_Spectrum.of(u[:, 3:], 1), dt) for u, dt in zip(incs, dts)], sig_r, 1)
-        q_t = _choose_q([(_Spectrum.of(u[:, :3], 1), dt) for u, dt in zip(incs, dts)], sig_t, 1)
+        q_r = _choose_q([(_Spectrum.of(u[:, 3:], 1), dt) for u, dt in zip(incs, dts)], sig_r, 1, floor_r)
+        q_t = _choose_q([(_Spectrum.of(u[:, :3], 1), dt) for u, dt in zip(incs, dts)], sig_t, 1, floor_t)
     else:
         spectra_r = [(_Spectrum.of(th[:m]), dt) for th, m, dt in zip(thetas, cut, dts)]
-        q_r = _choose_q(spectra_r, sig_r, 2)
+        q_r = _choose_q(spectra_r, sig_r, 2, floor_r)
         spectra_t = []
         for (_, z), m, (spec, dt), th in zip(usable, cut, spectra_r, thetas):
             light = spec.smooth(_lam(q_r, sig_r, dt) * STAGE1_LAMBDA_FRACTION, 2)
             c_hat = z[:m, :3, :3] @ so3.exp(light - th[:m])
             steps = np.einsum("nji,nj->ni", c_hat[:-1], np.diff(z[:m, :3, 3], axis=0))
             spectra_t.append((_Spectrum.of(np.concatenate([np.zeros((1, 3)), np.cumsum(steps, axis=0)])), dt))
-        q_t = _choose_q(spectra_t, sig_t, 2)
+        q_t = _choose_q(spectra_t, sig_t, 2, floor_t)
     q_t = np.maximum(q_t, Q_RATIO_FLOOR * q_t.max())
     q_r = np.maximum(q_r, Q_RATIO_FLOOR * q_r.max())
     q = np.concatenate([q_t, q_r])
@@ -398,18 +419,19 @@ def translation_psd(
     """Translation PSDs (3,) by SURE along the body-frame paths ``x_i = sum C_k^T (p_{k+1} - p_k)``
     with the given rotations (n, 3, 3) per piece (e.g. smoothed ones), floored as in estimate_noise."""
     sig = np.full(3, max(float(sigma_trans), SIGMA_FLOOR))
-    spectra = []
+    spectra, usable = [], []
     for (t, z), c in zip(pieces, rotations):
-        if t.size < 8:
+        if t.size < MIN_POSES:
             continue
+        usable.append((t, z))
         m = nice_length(t.size, up=False)
         steps = np.einsum("nji,nj->ni", c[: m - 1], np.diff(z[:m, :3, 3], axis=0))
         spectra.append(
             (_Spectrum.of(np.concatenate([np.zeros((1, 3)), np.cumsum(steps, axis=0)])), float(np.median(np.diff(t))))
         )
     if not spectra:
-        raise ValueError("no piece of at least 8 poses")
-    q = _choose_q(spectra, sig, 2)
+        raise ValueError(f"translation_psd needs a piece of at least {MIN_POSES} poses")
+    q = _choose_q(spectra, sig, 2, psd_floor(usable, sig))
     return np.maximum(q, Q_RATIO_FLOOR * q.max())
 
 

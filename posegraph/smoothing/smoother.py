@@ -33,8 +33,12 @@
    axis whose motion the first smoothing removed (a car pitching on its
    suspension).
 6. The output at every input time (or every ``resample_dt`` seconds within
-   each piece), interpolated from the keyframes.  Pieces of fewer than three
-   poses are passed through unchanged, with a warning.
+   each piece), interpolated from the keyframes.
+
+The minimum: a piece needs ``MIN_POSES`` (8) poses to be smoothed (and to take
+part in the noise estimate); shorter pieces between gaps are passed through
+unchanged, with a warning, and a trajectory with no such piece is refused
+with an ``InputError`` naming its source (one line, ``file: reason``).
 """
 
 from __future__ import annotations
@@ -45,15 +49,16 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..errors import warn
+from ..errors import InputError, warn
 from ..io.trajectory import Trajectory
 from ..optimizer.lm import LevenbergMarquardt
 from ..optimizer.params import LMParams
 from ..optimizer.result import Iteration, Result
 from .model import build_factors, interpolate_keyframes, keyframe_times, split_pieces
-from .noise import Q_RATIO_FLOOR, NoiseModel, estimate_noise, translation_psd, with_smoothness
+from .noise import MIN_POSES, Q_RATIO_FLOOR, NoiseModel, estimate_noise, translation_psd, with_smoothness
 
 __all__ = [
+    "MIN_POSES",
     "GAP_WARN_FACTOR",
     "REFINE_RATIO",
     "SmoothOptions",
@@ -121,7 +126,8 @@ class SmoothOptions:
 
 @dataclass(frozen=True)
 class Piece:
-    """One piece between gaps: input rows [start, stop), keyframes, and the solver's result (None if passed through)."""
+    """One piece between gaps: input rows [start, stop), keyframes, and the solver's result; a piece passed
+    through (fewer than MIN_POSES poses) has result None and its input times and poses as keyframes."""
 
     start: int
     stop: int
@@ -133,12 +139,12 @@ class Piece:
         r = self.result
         return {
             "poses": self.stop - self.start,
-            "keyframes": int(self.keyframe_times.size),
+            "keyframes": 0 if self.result is None else int(self.keyframe_times.size),
             "initial_cost": None if r is None else r.initial_cost,
             "final_cost": None if r is None else r.final_cost,
             "iterations": 0 if r is None else r.iterations,
             "time_s": 0.0 if r is None else r.time_s,
-            "termination": "passed through (too short)" if r is None else r.termination,
+            "termination": f"passed through (fewer than {MIN_POSES} poses)" if r is None else r.termination,
         }
 
 
@@ -166,7 +172,8 @@ class SmoothResult:
 
     @property
     def num_keyframes(self) -> int:
-        return int(sum(p.keyframe_times.size for p in self.pieces))
+        """Keyframes of the smoothed pieces (a piece passed through has none)."""
+        return int(sum(p.keyframe_times.size for p in self.pieces if p.result is not None))
 
     @property
     def ok(self) -> bool:
@@ -253,12 +260,13 @@ def smooth(
 ) -> SmoothResult:
     """Smooth a trajectory (see the module notes); ``noise`` skips the estimation (and the refinement).
 
+    Needs a piece of at least ``MIN_POSES`` poses between gaps: else InputError (``source: reason``).
     Raises KeyboardInterrupt if interrupted (nothing is returned half-done).
     """
     start = time.perf_counter()
     o = options
-    if len(traj) < 3:
-        raise ValueError(f"{traj.source}: {len(traj)} poses: smoothing needs at least 3")
+    if len(traj) < MIN_POSES:
+        raise InputError(traj.source, None, f"{len(traj)} poses: smoothing needs at least {MIN_POSES}")
     t = relative_times(traj)
     med = float(np.median(np.diff(t)))
     max_gap = o.max_gap if o.max_gap is not None else max(DEFAULT_MAX_GAP_S, DEFAULT_MAX_GAP_INTERVALS * med)
@@ -266,15 +274,7 @@ def smooth(
     for note in notes:
         warn(note, stacklevel=2)
     slices = split_pieces(t, max_gap)
-    short = [s for s in slices if s.stop - s.start < 3]
-    if len(short) == len(slices):
-        raise ValueError(
-            f"every piece between gaps longer than {max_gap:g} s has fewer than 3 poses: "
-            "nothing to smooth (raise --max-gap?)"
-        )
-    if short:
-        notes.append(f"{traj.source}: {len(short)} pieces of fewer than 3 poses between gaps are written unchanged")
-        warn(notes[-1], stacklevel=2)
+    notes += _short_pieces(traj, slices, max_gap)
     data = [(t[s], traj.poses[s]) for s in slices]
     estimated, guesses = estimate_noise(data, o.relative, o.sigma_trans, o.sigma_rot)
     refine = noise is None and not o.relative and o.refine
@@ -282,7 +282,7 @@ def smooth(
         noise = with_smoothness(estimated, o.smoothness)
     every = o.keyframe_every if o.keyframe_every is not None or o.keyframe_dt is not None else default_every(noise, med)
 
-    solvable = [k for k, (tp, _) in enumerate(data) if tp.size >= 3]
+    solvable = [k for k, (tp, _) in enumerate(data) if tp.size >= MIN_POSES]
     taus = {k: keyframe_times(data[k][0], every, o.keyframe_dt) for k in solvable}
     starts = {}
     for k in solvable:
@@ -295,13 +295,34 @@ def smooth(
         solved[k] = _solve(data[k], taus[k], noise, starts[k], o, cb)
 
     if refine:
-        noise, solved, note = _refine_translation(data, taus, noise, solved, o)
+        noise, solved, note = _refine_translation(data, taus, noise, solved, o, starts)
         if note:
             notes.append(note)
 
     pieces, out = _output(traj, slices, data, taus, solved, o.resample_dt)
-    spacing = float(np.median(np.concatenate([np.diff(p.keyframe_times) for p in pieces if p.keyframe_times.size > 1])))
+    spacing = float(np.median(np.concatenate([np.diff(p.keyframe_times) for p in pieces if p.result is not None])))
     return SmoothResult(out, noise, spacing, every, tuple(pieces), time.perf_counter() - start, tuple(notes))
+
+
+def _short_pieces(traj: Trajectory, slices: list[slice], max_gap: float) -> list[str]:
+    """The note on pieces too short to smooth (passed through), or InputError if every piece is."""
+    short = [s for s in slices if s.stop - s.start < MIN_POSES]
+    if len(short) == len(slices):
+        longest = max(s.stop - s.start for s in slices)
+        raise InputError(
+            traj.source,
+            None,
+            f"{len(slices)} pieces between gaps longer than {max_gap:g} s, the longest of {longest} poses: "
+            f"smoothing needs a piece of at least {MIN_POSES} (raise --max-gap?)",
+        )
+    if not short:
+        return []
+    note = (
+        f"{traj.source}: {len(short)} pieces of fewer than {MIN_POSES} poses between gaps "
+        f"({sum(s.stop - s.start for s in short)} poses) are written unchanged"
+    )
+    warn(note, stacklevel=3)
+    return [note]
 
 
 def _output(traj: Trajectory, slices, data, taus, solved, resample_dt: float | None) -> tuple[list, Trajectory]:
@@ -360,9 +381,11 @@ def _linear_risk(lm: LevenbergMarquardt, poses: np.ndarray, seed: int, step: boo
     return float(np.sum(predicted**2) - r.size + 2.0 * np.sum(probe * lm.jacobian_times(measurements, probed))), moved
 
 
-def _refine_translation(data, taus, noise: NoiseModel, solved: dict, o: SmoothOptions):
+def _refine_translation(data, taus, noise: NoiseModel, solved: dict, o: SmoothOptions, starts: dict):
     """Re-estimate the translation PSDs with the body frame of the smoothed rotations, and keep each
-    axis's new value where the smoother's own risk estimate (SURE) says it does better."""
+    axis's new value where the smoother's own risk estimate (SURE) says it does better.  A kept
+    value changes the problem: the results then report its cost at the solver's start (``starts``)
+    and at the new poses, so that the two costs are of one problem."""
     keys = sorted(solved)
     rotations = [interpolate_keyframes(taus[k], solved[k][0].poses, data[k][0])[:, :3, :3] for k in keys]
     q_new = translation_psd([data[k] for k in keys], rotations, noise.sigma_trans) / o.smoothness
@@ -385,18 +408,19 @@ def _refine_translation(data, taus, noise: NoiseModel, solved: dict, o: SmoothOp
             lm.set_factors(1, build_factors(*data[k], taus[k], trial_noise)[1])  # the motion prior, reweighted
             r_k, moved = _linear_risk(lm, work[k], seed=k)
             risk += r_k
-            trial[k] = (moved, lm.cost(moved), time.perf_counter() - tic)
+            trial[k] = (moved, lm.cost(moved), lm.cost(starts[k]), time.perf_counter() - tic)
         if risk < best:
             changed.append(f"{'xyz'[axis]} {noise.q_psd[axis]:.3g} -> {q[axis]:.3g}")
             best, noise = risk, trial_noise
             for k in keys:
-                moved, cost, spent = trial[k]
+                moved, cost, cost0, spent = trial[k]
                 result, lm = solved[k]
                 work[k] = moved
                 solved[k] = (
                     replace(
                         result,
                         poses=moved,
+                        initial_cost=cost0,
                         final_cost=cost,
                         iterations=result.iterations + 1,
                         time_s=result.time_s + spent,
