@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Sequence
 
 from . import signals
 from .common import (
@@ -29,6 +30,8 @@ __all__ = [
     "add_arguments",
     "graph_file",
     "information_report",
+    "rejection_report",
+    "without_edges",
     "run",
 ]
 
@@ -37,14 +40,21 @@ DESCRIPTION = (
     "Optimise a g2o pose graph (a path or a bundled dataset name, see 'posegraph datasets') "
     "and write the result as g2o, full precision, every other line of the input kept."
 )
-SOLVE_FLAGS = {"backend": "--backend", "init": "--init", "optimizer": "--optimizer", "loss": "--robust"}
+SOLVE_FLAGS = {
+    "backend": "--backend",
+    "init": "--init",
+    "optimizer": "--optimizer",
+    "loss": "--robust",
+    "robust": "--robust",
+    "known_inliers": "--known-inliers",
+}
 LM_FLAGS = {"max_iters": "--max-iters", "relative_tol": "--rel-tol"}
 DONE = ("converged: cost below tolerance", "nothing to optimise")  # nothing left to improve: not a failure
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The flags; their choices are the optimiser's."""
-    from ..optimizer import BACKEND_ALIASES, BACKENDS, INITS, OPTIMIZERS
+    from ..optimizer import BACKEND_ALIASES, BACKENDS, INITS, KNOWN_INLIERS, OPTIMIZERS
 
     aliases = ", ".join(f"'{old}' is an old name of {new}" for old, new in BACKEND_ALIASES.items())
     p.add_argument("input", help="a g2o file, - for standard input, a bundled dataset name (sphere2500) or gtsam:NAME")
@@ -69,8 +79,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--robust",
         default="none",
         metavar="LOSS",
-        help="robust loss on each edge: huber:K, cauchy:K (K in whitened units) or none (default)",
+        help="robust loss on each edge: huber:K, cauchy:K (K in whitened units), none (default), or gnc / "
+        "gnc:THRESH: graduated non-convexity with truncated least squares, rejecting outlier edges (THRESH on the "
+        "squared whitened residual; default the chi-square 0.99 quantile, 16.81 in 3D, 11.34 in 2D)",
     )
+    _add_gnc_arguments(p, KNOWN_INLIERS)
     p.add_argument(
         "--optimizer",
         default=OPTIMIZERS[0],
@@ -97,6 +110,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_force(p)
 
 
+def _add_gnc_arguments(p: argparse.ArgumentParser, known_inliers: Sequence[str]) -> None:
+    """--known-inliers and --drop-outliers (with --robust gnc)."""
+    p.add_argument(
+        "--known-inliers",
+        default=known_inliers[0],
+        choices=known_inliers,
+        help="with --robust gnc: edges GNC trusts (weight 1): odometry (between consecutive ids; default) or none",
+    )
+    p.add_argument(
+        "--drop-outliers",
+        action="store_true",
+        help="with --robust gnc: write the graph without the rejected edges (default: every edge, verbatim)",
+    )
+
+
 def graph_file(name: str) -> str:
     """The file a graph argument reads (as ``posegraph.io.datasets.resolve`` finds it; '-' is standard
     input); InputError if there is none."""
@@ -107,10 +135,8 @@ def graph_file(name: str) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Check the flags and files, load, solve; write all outputs (or none, if it failed), summarise."""
-    from factors import parse_loss
-
     from ..io import datasets
-    from ..optimizer import LMParams, resolve_backend, solve
+    from ..optimizer import LMParams, parse_robust, resolve_backend, solve
 
     check_files(
         args,
@@ -118,7 +144,8 @@ def run(args: argparse.Namespace) -> int:
         [("--output", args.output), ("--report", args.report), ("--plot", args.plot)],
     )
     with usage_errors("--robust"):
-        loss = parse_loss(args.robust)
+        loss, gnc = parse_robust(args.robust, args.known_inliers)
+    _check_drop(args, gnc)
     with usage_errors(LM_FLAGS):
         params = LMParams(max_iters=args.max_iters, relative_tol=args.rel_tol)
 
@@ -141,6 +168,7 @@ def run(args: argparse.Namespace) -> int:
             optimizer=args.optimizer,
             params=params,
             progress=progress_printer(args),
+            gnc=gnc,
         )
     signals.checkpoint()
     if result.termination == "interrupted":  # Ctrl-C reached the optimiser, not through our handler
@@ -164,7 +192,10 @@ def _write(args: argparse.Namespace, graph, result) -> None:
 
     with outputs(args, ("--output", args.output), ("--report", args.report), ("--plot", args.plot)) as out:
         if args.output:
-            out.write(0, encode_g2o(graph.with_poses(result.poses), args.output.endswith(".gz")))
+            written = graph.with_poses(result.poses)
+            if args.drop_outliers and result.robust is not None:
+                written = without_edges(written, result.robust.rejected)
+            out.write(0, encode_g2o(written, args.output.endswith(".gz")))
         if args.report:
             report = result.to_dict()
             report.update(
@@ -176,6 +207,9 @@ def _write(args: argparse.Namespace, graph, result) -> None:
                 optimizer=args.optimizer,
                 information=information_report(graph),
             )
+            if result.robust is not None:
+                report["gnc"].update(known_inliers=args.known_inliers, drop_outliers=args.drop_outliers)
+                report["gnc"]["rejected_edges"] = rejection_report(graph, result.robust)
             out.write(1, json_bytes(report))
         if args.plot:
             from ..plots import plot_optimization
@@ -189,6 +223,7 @@ def _write(args: argparse.Namespace, graph, result) -> None:
                     title=f"{graph.source}: {result.backend}, init {result.init}",
                     edges=(graph.edge_i, graph.edge_j),
                     file_cost=result.file_cost,
+                    rejected=None if result.robust is None else result.robust.rejected,
                 )
 
 
@@ -197,6 +232,56 @@ def information_report(graph) -> dict:
     repaired = [] if graph.repaired is None else graph.repaired
     lines = [] if graph.edge_lines is None else [int(graph.edge_lines[k]) for k in repaired]
     return {"mode": graph.information_mode, "repaired": len(lines), "repaired_lines": lines}
+
+
+def _check_drop(args: argparse.Namespace, gnc) -> None:
+    """--drop-outliers needs GNC and an output."""
+    from .common import UsageError
+
+    if args.drop_outliers and gnc is None and args.optimizer != "gnc":
+        raise UsageError("--drop-outliers needs --robust gnc (the edges it rejects are the ones dropped)")
+    if args.drop_outliers and not args.output:
+        raise UsageError("--drop-outliers needs --output (the graph it writes)")
+
+
+def rejection_report(graph, robust) -> list[dict]:
+    """The rejected edges: index, line in the input (None if not read from a file), vertex ids, final weight."""
+    import numpy as np
+
+    rejected = robust.rejected
+    ids = np.asarray(graph.ids)
+    lines = graph.edge_lines if graph.edge_lines is not None and len(graph.edge_lines) == graph.num_edges else None
+    return [
+        {
+            "edge": int(k),
+            "line": int(lines[k]) if lines is not None and lines[k] > 0 else None,
+            "from": int(ids[graph.edge_i[k]]),
+            "to": int(ids[graph.edge_j[k]]),
+            "weight": float(robust.weights[k]),
+        }
+        for k in rejected.tolist()
+    ]
+
+
+def without_edges(graph, drop):
+    """The graph without the edges ``drop`` (indices), their file records with them (so their lines go)."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    keep = np.ones(graph.num_edges, dtype=bool)
+    keep[np.asarray(drop, dtype=np.intp)] = False
+    per_edge = ("edge_i", "edge_j", "measured", "information", "edge_lines", "edge_tags", "edge_params")
+    changes = {
+        name: getattr(graph, name)[keep]
+        for name in per_edge
+        if getattr(graph, name) is not None and len(getattr(graph, name)) == graph.num_edges
+    }
+    if graph.repaired is not None:
+        new_index = np.cumsum(keep) - 1
+        repaired = np.asarray(graph.repaired, dtype=np.intp)
+        changes["repaired"] = new_index[repaired[keep[repaired]]]
+    return replace(graph, **changes)
 
 
 def _summary(graph, result) -> None:
@@ -226,3 +311,9 @@ def _summary(graph, result) -> None:
         result.termination,
     ]
     print(table(headers, [row]))
+    if result.robust is not None:
+        robust = result.robust
+        print(
+            f"GNC rejected {robust.rejected.size} of {graph.num_edges} edges (threshold {robust.threshold:.4g} on "
+            f"|r|^2, {len(robust.known)} known inliers: {robust.known_inliers})"
+        )

@@ -23,6 +23,16 @@ beside the edges, 3D only.  Costs are GTSAM's (``0.5 sum e^T Omega e``, or
 the robust loss), extra factors included; the file's cost is evaluated once and
 the same number is reported everywhere (the ``auto`` note and ``Result.file_cost``).
 
+Outlier edges (``gnc``, a ``gnc.GncParams``): graduated non-convexity with the
+truncated least squares loss (``posegraph.optimizer.gnc``), in posegraph's own
+optimiser for 3D graphs and through GTSAM's ``GncOptimizer`` for 2D ones (and
+with the ``gtsam`` backend); the known inliers and the threshold are set the
+same way in both.  ``parse_robust`` reads ``gnc``, ``gnc:THRESH`` (on the
+squared whitened residual), ``huber:K``, ``cauchy:K`` or ``none``.  The
+costs of a GNC run are TLS costs; ``Result.robust`` holds each edge's weight;
+``auto`` initialisation starts GNC from the file's poses (the chordal and
+spanning-tree guesses are built from every edge, outliers included).
+
 Refused as input errors (``InputError``, naming the file and the edge's line
 when the graph was read): an information matrix that is not finite, symmetric
 and positive definite or has an entry above ``INFORMATION_MAX``
@@ -44,21 +54,28 @@ from posegraph.errors import InputError
 from posegraph.graph import PoseGraph
 from posegraph.graph.model import information_problem
 
+from .gnc import KNOWN_INLIERS, GncParams, known_inlier_edges
 from .gtsam_backend import OPTIMIZERS
 from .initialise import chordal_or_tree, spanning_tree
 from .params import LMParams
 from .problem import between_factors, cost_error, graph_cost
-from .result import TERMINATIONS, Iteration, ProgressCallback, Result
+from .result import TERMINATIONS, Iteration, ProgressCallback, Rejection, Result
 
 BACKENDS = ("posegraph", "gtsam", "gtsam-custom")
 BACKEND_ALIASES = {"document": "posegraph"}
 INITS = ("auto", "file", "chordal", "spanning-tree")
+ROBUST = ("none", "huber:K", "cauchy:K", "gnc", "gnc:THRESH")
 
 __all__ = [
     "BACKENDS",
     "BACKEND_ALIASES",
     "INITS",
     "OPTIMIZERS",
+    "ROBUST",
+    "KNOWN_INLIERS",
+    "GncParams",
+    "Rejection",
+    "parse_robust",
     "LMParams",
     "Result",
     "Iteration",
@@ -79,6 +96,20 @@ def resolve_backend(graph: PoseGraph, backend: str) -> str:
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}: expected one of {', '.join(BACKENDS)}")
     return "gtsam" if graph.dim == 2 and backend == "posegraph" else backend
+
+
+def parse_robust(text: str, known_inliers: str = "odometry") -> tuple[RobustLoss | None, GncParams | None]:
+    """(loss, GNC settings) for 'huber:K', 'cauchy:K', 'none', 'gnc' or 'gnc:THRESH' (THRESH on |R e|^2)."""
+    from factors import parse_loss
+
+    name, sep, value = text.strip().lower().partition(":")
+    if name != "gnc":
+        return parse_loss(text), None
+    try:
+        threshold = float(value) if sep else None
+    except ValueError:
+        raise ValueError(f"robust {text!r}: gnc:THRESH needs a number, as in gnc:16.81") from None
+    return None, GncParams(threshold=threshold, known_inliers=known_inliers)
 
 
 def initial_poses(
@@ -114,6 +145,18 @@ def _initial(
         return guess, used, notes, file_cost
     notes.append(f"auto: the file's start (cost {file_cost:.6g}) over {used} (cost {guess_cost:.6g})")
     return graph.poses, "file", notes, file_cost
+
+
+def _check_gnc(backend: str, loss: RobustLoss | None, optimizer: str, gnc: GncParams | None) -> None:
+    """The refusals of GNC combinations (ValueErrors naming the parameter first)."""
+    if gnc is None:
+        return
+    if loss is not None:
+        raise ValueError("robust: give either gnc or a robust loss, not both")
+    if backend == "gtsam-custom":
+        raise ValueError("backend gtsam-custom has no GNC: use posegraph (3D) or gtsam")
+    if optimizer not in ("lm", "gnc"):
+        raise ValueError(f"optimizer {optimizer} cannot run GNC: GNC's inner solves are Levenberg-Marquardt")
 
 
 def _check(graph: PoseGraph, backend: str, loss: RobustLoss | None, optimizer: str, factors) -> None:
@@ -156,16 +199,24 @@ def solve(
     progress: ProgressCallback | None = None,
     factors: Sequence[FactorSet] = (),
     gauge: Sequence[int] | None = None,
+    gnc: GncParams | None = None,
 ) -> Result:
     """Optimise ``graph`` (and the extra ``factors``); see the module docstring for the choices.
 
     ``gauge``: vertex indices held fixed (default ``graph.gauge_vertices()``: one per component).
+    ``gnc``: graduated non-convexity for outlier edges (``optimizer="gnc"`` is the same with the defaults).
     """
     backend = resolve_backend(graph, backend)
     factors = [f for f in factors if len(f)]
     _check(graph, backend, loss, optimizer, factors)
+    _check_gnc(backend, loss, optimizer, gnc)
+    if optimizer == "gnc" and gnc is None:
+        gnc = GncParams()
     start = time.perf_counter()
-    poses, used, notes, file_cost = _initial(graph, init, loss, factors)
+    gnc_auto = gnc is not None and init == "auto"  # chordal and tree starts would use the outlier edges
+    poses, used, notes, file_cost = _initial(graph, "file" if gnc_auto else init, loss, factors)
+    if gnc_auto:
+        notes.append("auto with GNC: the file's poses (a chordal or spanning-tree start would use every edge)")
     init_time = time.perf_counter() - start
     if file_cost is None and used != "file":  # evaluated once: before the run, so that a bad file stops it
         file_cost = graph_cost(graph, None, loss, factors)
@@ -177,7 +228,12 @@ def solve(
             from .lm import LevenbergMarquardt
 
             edges = [between_factors(graph, loss)] if graph.dim == 3 else []
-            if graph.dim == 3:
+            if graph.dim == 3 and gnc is not None and len(gauge) < graph.num_vertices:
+                from . import gnc as gnc_run
+
+                known = known_inlier_edges(graph.ids, graph.edge_i, graph.edge_j, gnc.known_inliers)
+                result = gnc_run.run(edges[0], poses, gauge, known, gnc, params, factors, progress)
+            elif graph.dim == 3:
                 result = LevenbergMarquardt(edges + factors, poses, fixed=gauge, params=params).run(progress)
             else:
                 cost = graph_cost(graph, poses, loss)
@@ -186,7 +242,7 @@ def solve(
             from . import gtsam_backend
 
             result = gtsam_backend.run(
-                graph.with_poses(poses), gauge, backend, optimizer, loss, params, progress, factors
+                graph.with_poses(poses), gauge, backend, optimizer, loss, params, progress, factors, gnc
             )
     except FloatingPointError:
         where = "the file's poses" if used == "file" else f"the {used} start"

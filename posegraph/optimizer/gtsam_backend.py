@@ -13,12 +13,25 @@ the cost ("diverged") and return the poses before that step.  Iterations are
 driven one at a time from Python (``optimizer.iterate()``) so that the
 history, progress and Ctrl-C work; the convergence test is GTSAM's own
 ``checkConvergence`` with the same tolerances.
+
+GNC (``optimizer="gnc"`` or ``gnc=GncParams(...)``): GTSAM's ``GncLMOptimizer``
+with the TLS loss, the known inliers of ``gnc.known_inliers`` (odometry: edges
+between consecutive ids; the extra factors and the gauge priors always), the
+threshold ``barcSq = c2 / 2`` on GTSAM's factor error for ``c2`` on the
+squared whitened residual (see ``posegraph.optimizer.gnc``), GTSAM's schedule
+settings from ``gnc``.  Its costs are TLS costs, as posegraph's GNC reports
+them; its outer iteration count is read from GTSAM's own summary (the wrapper
+has no accessor for it).
 """
 
 from __future__ import annotations
 
+import os
+import re
+import tempfile
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 
 import gtsam
 import numpy as np
@@ -28,11 +41,12 @@ from factors.loss import RobustLoss
 from posegraph.bridge import custom_factors, from_values, to_gtsam, to_values
 from posegraph.graph import PoseGraph
 
+from .gnc import GncParams, edge_r2, known_inlier_edges, tls_costs
 from .params import LMParams, converged
 from .problem import between_factors
-from .result import Iteration, ProgressCallback, Result
+from .result import Iteration, ProgressCallback, Rejection, Result
 
-__all__ = ["OPTIMIZERS", "GAUGE_SIGMA", "GNC_INLIER_PROBABILITY", "custom_edges", "gauge_priors", "run"]
+__all__ = ["OPTIMIZERS", "GAUGE_SIGMA", "GNC_INLIER_PROBABILITY", "custom_edges", "gauge_priors", "gnc_params", "run"]
 
 OPTIMIZERS = ("lm", "gn", "dogleg", "gnc")
 GAUGE_SIGMA = 1e-6
@@ -66,19 +80,28 @@ def gauge_priors(graph: PoseGraph, values: gtsam.Values, gauge: np.ndarray) -> g
     return priors
 
 
-def _optimizer(kind: str, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values, params: LMParams, known_inliers):
+def gnc_params(params: LMParams, gnc: GncParams, known_inliers: Sequence[int]) -> gtsam.GncLMParams:
+    """GTSAM's GNC settings for ``gnc`` (TLS, Linear scheduler) around the LM settings ``params``."""
+    p = gtsam.GncLMParams(params.to_gtsam())
+    p.setLossType(gtsam.GncLossType.TLS)
+    p.setScheduler(gtsam.GncScheduler.Linear)
+    p.setLambdaStep(gnc.mu_step)
+    if gnc.max_iterations != p.maxIterations:  # the setter prints a warning even when unchanged
+        p.setMaxIterations(gnc.max_iterations)
+    p.setRelativeCostTol(gnc.relative_cost_tol)
+    p.setWeightsTol(gnc.weights_tol)
+    p.setKnownInliers(list(known_inliers))
+    p.setVerbosityGNC(gtsam.GncLMParams.Verbosity.SUMMARY)  # its "final iterations" line: the count
+    return p
+
+
+def _optimizer(kind: str, graph: gtsam.NonlinearFactorGraph, values: gtsam.Values, params: LMParams):
     if kind == "lm":
         return gtsam.LevenbergMarquardtOptimizer(graph, values, params.to_gtsam())
     if kind == "gn":
         p = gtsam.GaussNewtonParams()
     elif kind == "dogleg":
         p = gtsam.DoglegParams()
-    elif kind == "gnc":
-        gnc = gtsam.GncLMParams(params.to_gtsam())
-        gnc.setKnownInliers(list(known_inliers))
-        opt = gtsam.GncLMOptimizer(graph, values, gnc)
-        opt.setInlierCostThresholdsAtProbability(GNC_INLIER_PROBABILITY)
-        return opt
     else:
         raise ValueError(f"unknown optimizer {kind!r}: expected one of {', '.join(OPTIMIZERS)}")
     p.setMaxIterations(params.max_iters)
@@ -89,8 +112,9 @@ def _optimizer(kind: str, graph: gtsam.NonlinearFactorGraph, values: gtsam.Value
     return (gtsam.GaussNewtonOptimizer if kind == "gn" else gtsam.DoglegOptimizer)(graph, values, p)
 
 
-def _problem(graph: PoseGraph, gauge: np.ndarray, backend: str, loss: RobustLoss | None, factors):
-    """(edges and extra factors, the same with the gauge priors, initial values, known inliers)."""
+def _problem(graph: PoseGraph, gauge: np.ndarray, backend: str, loss: RobustLoss | None, factors, known: str):
+    """(edges and extra factors, the same with the gauge priors, initial values, known inliers: the edges
+    ``known`` names (``gnc.KNOWN_INLIERS``), the extra factors and the priors)."""
     if backend == "gtsam":
         edges, values = to_gtsam(graph, loss=loss)
     elif backend == "gtsam-custom":
@@ -100,9 +124,8 @@ def _problem(graph: PoseGraph, gauge: np.ndarray, backend: str, loss: RobustLoss
     edges.push_back(custom_edges(graph, factors))
     full = gtsam.NonlinearFactorGraph(edges)
     full.push_back(gauge_priors(graph, values, gauge))
-    ids = np.asarray(graph.ids)
-    odometry = np.nonzero(np.abs(ids[graph.edge_j] - ids[graph.edge_i]) == 1)[0]
-    known_inliers = np.concatenate([odometry, np.arange(graph.num_edges, full.size())]).tolist()
+    trusted = known_inlier_edges(graph.ids, graph.edge_i, graph.edge_j, known)
+    known_inliers = np.concatenate([trusted, np.arange(graph.num_edges, full.size())]).tolist()
     return edges, full, values, known_inliers
 
 
@@ -141,16 +164,19 @@ def run(
     params: LMParams = LMParams(),
     progress: ProgressCallback | None = None,
     factors: Sequence[FactorSet] = (),
+    gnc: GncParams | None = None,
 ) -> Result:
     """Optimise ``graph`` from its poses with GTSAM; ``backend`` is 'gtsam' or 'gtsam-custom'.
 
     ``factors``: extra factor sets over the graph's vertex indices, as ``gtsam.CustomFactor``.
+    ``gnc`` (or ``optimizer="gnc"``): GTSAM's GncOptimizer, see the module docstring.
     """
+    if gnc is not None or optimizer == "gnc":
+        return _run_gnc(graph, gauge, backend, params, progress, factors, gnc or GncParams())
     start = time.perf_counter()
-    edges, full, values, known_inliers = _problem(graph, gauge, backend, loss, factors)
-    opt = _optimizer(optimizer, full, values, params, known_inliers)
-    # the gauge priors sit at the start: zero there
-    initial_cost = float(edges.error(values) if optimizer == "gnc" else opt.error())
+    edges, full, values, _ = _problem(graph, gauge, backend, loss, factors, "odometry")
+    opt = _optimizer(optimizer, full, values, params)
+    initial_cost = float(opt.error())  # the gauge priors sit at the start: zero there
     if not np.isfinite(initial_cost):
         raise FloatingPointError(f"the cost at the start is not finite ({initial_cost})")
     history = [Iteration(0, initial_cost, params.lambda_initial if optimizer == "lm" else 0.0, 0.0, 0.0)]
@@ -160,24 +186,78 @@ def run(
     try:
         if initial_cost <= params.error_tol:
             termination = "converged: cost below tolerance"
-        elif optimizer == "gnc":
-            best = opt.optimize()
-            termination = "converged: graduated non-convexity finished"
-            history.append(Iteration(1, float(edges.error(best)), 0.0, float("nan"), time.perf_counter() - start))
         else:
             termination, best = _iterate(opt, optimizer, params, history, progress, start)
     except KeyboardInterrupt:
         termination = "interrupted"
-        if optimizer != "gnc" and len(history) > 1:
+        if len(history) > 1:
             best = gtsam.Values(opt.values())
-    if len(history) > 1:  # the soft gauge priors let the gauge poses move a little: hold them exactly
-        best = gtsam.Values(best)
-        start_values = to_values(graph, gauge)
-        for key in start_values.keys():
-            best.update(key, start_values.atPose3(key) if graph.dim == 3 else start_values.atPose2(key))
+    if len(history) > 1:
+        best = _hold_gauge(graph, gauge, best)
         cost = float(edges.error(best))  # the cost of the poses returned
         last = history[-1]  # the last entry: the edges' cost alone
         history[-1] = Iteration(last.iteration, cost, last.lambda_, last.step_norm, last.time_s)
     poses = from_values(graph, best)
     poses[gauge] = graph.poses[gauge]
     return Result.from_history(poses, history, termination, time.perf_counter() - start, backend)
+
+
+def _hold_gauge(graph: PoseGraph, gauge: np.ndarray, best: gtsam.Values) -> gtsam.Values:
+    """The values with the gauge poses exactly as given (the soft gauge priors let them move a little)."""
+    best = gtsam.Values(best)
+    start_values = to_values(graph, gauge)
+    for key in start_values.keys():
+        best.update(key, start_values.atPose3(key) if graph.dim == 3 else start_values.atPose2(key))
+    return best
+
+
+def _optimize_counted(opt) -> tuple[gtsam.Values, int | None]:
+    """``opt.optimize()`` and its outer iteration count, read from GTSAM's summary on the C++ stdout."""
+    import sys
+
+    sys.stdout.flush()
+    saved = os.dup(1)
+    with tempfile.TemporaryFile(mode="w+b") as sink:
+        os.dup2(sink.fileno(), 1)
+        try:
+            best = opt.optimize()
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+        sink.seek(0)
+        text = sink.read().decode("utf-8", "replace")
+    found = re.search(r"final iterations: (\d+)", text)
+    return best, (int(found.group(1)) if found else 0)
+
+
+def _run_gnc(graph, gauge, backend, params: LMParams, progress, factors, gnc: GncParams) -> Result:
+    """GTSAM's GncLMOptimizer (TLS) on the graph; TLS costs, the weights in ``Result.robust``."""
+    start = time.perf_counter()
+    _, full, values, known_inliers = _problem(graph, gauge, backend, None, factors, gnc.known_inliers)
+    m, c2 = graph.num_edges, gnc.c2(graph.dim)
+    known = np.asarray(known_inliers[: len(known_inliers) - (full.size() - m)], dtype=np.intp)
+    opt = gtsam.GncLMOptimizer(full, values, gnc_params(params, gnc, known_inliers))
+    opt.setInlierCostThresholds(0.5 * c2)  # GTSAM's barcSq is on its factor error 0.5 |r|^2
+
+    def cost(poses: np.ndarray) -> float:
+        extra = float(sum(f.cost(poses) for f in factors))
+        return float(np.sum(tls_costs(edge_r2(graph, poses), c2, known))) + extra
+
+    history = [Iteration(0, cost(graph.poses), 0.0, 0.0, 0.0)]
+    if progress:
+        progress(history[0])
+    try:
+        best, outer = _optimize_counted(opt)
+        termination = "converged: graduated non-convexity finished"
+    except KeyboardInterrupt:
+        best, outer, termination = values, 0, "interrupted"
+    poses = from_values(graph, _hold_gauge(graph, gauge, best))
+    poses[gauge] = graph.poses[gauge]
+    weights = np.asarray(opt.getWeights(), dtype=float)[:m] if termination != "interrupted" else np.ones(m)
+    if termination != "interrupted":
+        history.append(Iteration(outer + 1, cost(poses), 0.0, float("nan"), time.perf_counter() - start))
+        if progress:
+            progress(history[-1])
+    rejection = Rejection(weights=weights, threshold=c2, known_inliers=gnc.known_inliers, known=known)
+    result = Result.from_history(poses, history, termination, time.perf_counter() - start, backend)
+    return replace(result, robust=rejection)

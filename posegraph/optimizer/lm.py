@@ -358,11 +358,12 @@ class LevenbergMarquardt:
             if lam >= p.lambda_upper:
                 return trial, lam, True
 
-    def run(self, progress: ProgressCallback | None = None) -> Result:
-        """Optimise from the given poses; the fixed poses come back exactly as given."""
+    def run(self, progress: ProgressCallback | None = None, start: np.ndarray | None = None) -> Result:
+        """Optimise from the given poses, or from ``start`` (n, 4, 4, world frame; a restart after
+        ``set_factors``, say); the fixed poses come back exactly as given."""
         p = self.params
-        start = time.perf_counter()
-        poses = self._poses
+        poses = self._poses if start is None else self._frame_inv @ np.asarray(start, dtype=float)
+        began = time.perf_counter()
         cost = self._cost(poses)
         if not np.isfinite(cost):
             raise FloatingPointError(f"the cost at the start is not finite ({cost})")
@@ -379,7 +380,7 @@ class LevenbergMarquardt:
             while termination is None and len(history) <= p.max_iters:
                 trial, lam, limit = self._iterate(poses, cost, lam)
                 previous, poses, cost = cost, trial.poses, trial.cost
-                history.append(Iteration(len(history), cost, lam, trial.step_norm, time.perf_counter() - start))
+                history.append(Iteration(len(history), cost, lam, trial.step_norm, time.perf_counter() - began))
                 if progress:
                     progress(history[-1])
                 termination = "lambda limit" if limit else converged(p, previous, cost)
@@ -388,4 +389,4 @@ class LevenbergMarquardt:
         out = self._frame @ poses
         out[~self._free] = self._given[~self._free]
         termination = termination or "max iterations"
-        return Result.from_history(out, history, termination, time.perf_counter() - start, "posegraph")
+        return Result.from_history(out, history, termination, time.perf_counter() - began, "posegraph")

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Iteration", "Result", "TERMINATIONS", "ProgressCallback"]
+__all__ = ["Iteration", "Rejection", "Result", "TERMINATIONS", "ProgressCallback"]
 
 
 @dataclass(frozen=True)
@@ -32,6 +32,45 @@ class Iteration:
 
 
 @dataclass(frozen=True)
+class Rejection:
+    """What graduated non-convexity (GNC, ``posegraph.optimizer.gnc``) decided about each edge.
+
+    Attributes:
+        weights: (m,) final TLS weight of each edge in [0, 1]; 1 for the known inliers.
+        threshold: the inlier threshold ``c2`` on the squared whitened residual ``|R e|^2``.
+        known_inliers: how the known inliers were chosen (``odometry`` or ``none``).
+        known: (k,) indices of the known-inlier edges.
+        mu: the GNC parameter of each reweighted solve, in order (empty: no reweighting was needed).
+        inner_iterations: Levenberg-Marquardt iterations over all solves (None where GTSAM does not say).
+    """
+
+    weights: np.ndarray
+    threshold: float
+    known_inliers: str
+    known: np.ndarray
+    mu: tuple[float, ...] = ()
+    inner_iterations: int | None = None
+
+    @property
+    def rejected(self) -> np.ndarray:
+        """(r,) indices of the rejected edges: final weight below 0.5."""
+        return np.flatnonzero(self.weights < 0.5)
+
+    def to_dict(self) -> dict:
+        return {
+            "method": "gnc-tls",
+            "threshold": self.threshold,
+            "known_inliers": self.known_inliers,
+            "known_inlier_edges": len(self.known),
+            "rejected": int(self.rejected.size),
+            "rejected_edges": self.rejected.tolist(),
+            "mu": list(self.mu),
+            "inner_iterations": self.inner_iterations,
+            "edge_weights": np.asarray(self.weights, dtype=float).tolist(),
+        }
+
+
+@dataclass(frozen=True)
 class Result:
     """The outcome of ``posegraph.optimizer``.
 
@@ -47,6 +86,7 @@ class Result:
         history: per-iteration cost, lambda, step norm and time; entry 0 is the start.
         backend, init: what ran; ``init`` is the one ``auto`` picked, when it did.
         notes: facts worth telling the user (e.g. how ``auto`` chose).
+        robust: the per-edge GNC weights and the rejected edges (:class:`Rejection`), None without GNC.
     """
 
     poses: np.ndarray
@@ -61,6 +101,7 @@ class Result:
     init_time_s: float = 0.0
     file_cost: float | None = None
     notes: tuple[str, ...] = field(default=())
+    robust: Rejection | None = None
 
     @classmethod
     def from_history(
@@ -90,7 +131,7 @@ class Result:
 
     def to_dict(self) -> dict:
         """The report written by ``--report``: everything but the poses."""
-        return {
+        out = {
             "backend": self.backend,
             "init": self.init,
             "file_cost": self.file_cost,
@@ -104,6 +145,9 @@ class Result:
             "notes": list(self.notes),
             "history": [h.to_dict() for h in self.history],
         }
+        if self.robust is not None:
+            out["gnc"] = self.robust.to_dict()
+        return out
 
 
 TERMINATIONS = {
@@ -114,6 +158,10 @@ TERMINATIONS = {
     "lambda limit": "no step decreased the cost, even with the largest damping",
     "diverged: cost increased": "a Gauss-Newton or Dogleg step raised the cost; the poses before it are returned",
     "converged: graduated non-convexity finished": "GTSAM's GNC ran its schedule to the end",
+    "converged: GNC weights binary": "every GNC weight is within its tolerance of 0 or 1",
+    "converged: GNC cost": "the weighted cost changed by less than GNC's relative tolerance",
+    "converged: every residual below the GNC threshold": "no edge needs down-weighting: the least-squares result",
+    "converged: every edge a known inlier": "GNC has no edge to decide about: the least-squares result",
     "nothing to optimise": "every pose is fixed",
     "interrupted": "stopped by the user (Ctrl-C); the best poses so far are returned",
 }

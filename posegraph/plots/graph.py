@@ -20,13 +20,15 @@ def plot_optimization(
     title: str = "",
     edges: tuple[np.ndarray, np.ndarray] | None = None,
     file_cost: float | None = None,
+    rejected: np.ndarray | None = None,
 ) -> None:
     """Before/after trajectories (3D view and top view for 3D graphs, top view for 2D) and
     the cost per iteration on a log scale, as one PNG written atomically.
 
     ``before``/``after``: poses (n, d+1, d+1) in vertex order; ``costs``: cost at iterations 0..k;
     ``edges``: (i, j) vertex indices, drawn faintly on the result (loop closures show up);
-    ``file_cost``: the cost at the file's poses, drawn as a reference line when the start differs.
+    ``file_cost``: the cost at the file's poses, drawn as a reference line when the start differs;
+    ``rejected``: indices into ``edges`` of the edges GNC rejected, drawn in magenta over the others.
     """
     three_d = before.shape[-1] == 4
     fig = figure(figsize=(15 if three_d else 11, 5.2), dpi=110)
@@ -46,13 +48,7 @@ def plot_optimization(
         col += 1
     ax = fig.add_subplot(1, panels, col)
     if edges is not None:
-        i, j = edges
-        loops = np.abs(i - j) > 1
-        if loops.any():
-            segs = np.stack([pa[i[loops], :2], pa[j[loops], :2]], axis=1)
-            from matplotlib.collections import LineCollection
-
-            ax.add_collection(LineCollection(segs, colors="0.6", linewidths=0.3, alpha=0.5, label="loop closures"))
+        _draw_edges(ax, pa, edges, rejected)
     ax.plot(pb[:, 0], pb[:, 1], color="tab:red", lw=0.7, alpha=0.6, label="initial")
     ax.plot(pa[:, 0], pa[:, 1], color="tab:blue", lw=0.9, label="optimised")
     ax.set_aspect("equal", adjustable="datalim")
@@ -75,6 +71,25 @@ def plot_optimization(
     axc.set_ylabel("cost (log scale)")
     axc.grid(alpha=0.3, which="both")
     save(fig, path, title)
+
+
+def _draw_edges(ax, pa: np.ndarray, edges: tuple[np.ndarray, np.ndarray], rejected: np.ndarray | None) -> None:
+    """Loop closures (|i - j| > 1) faintly on the result's top view; the rejected edges in magenta."""
+    from matplotlib.collections import LineCollection
+
+    i, j = edges
+    loops = np.abs(i - j) > 1
+    out = np.zeros(i.shape, dtype=bool)
+    if rejected is not None:
+        out[np.asarray(rejected, dtype=np.intp)] = True
+    kept = loops & ~out
+    if kept.any():
+        segs = np.stack([pa[i[kept], :2], pa[j[kept], :2]], axis=1)
+        ax.add_collection(LineCollection(segs, colors="0.6", linewidths=0.3, alpha=0.5, label="loop closures"))
+    if out.any():
+        segs = np.stack([pa[i[out], :2], pa[j[out], :2]], axis=1)
+        label = f"rejected by GNC ({int(out.sum())})"
+        ax.add_collection(LineCollection(segs, colors="magenta", linewidths=0.6, alpha=0.8, label=label))
 
 
 def plot_cost_curves(path: str | os.PathLike, curves: dict[str, Sequence[float]], title: str = "") -> None:
