@@ -8,9 +8,12 @@ numpy only, loads without GTSAM):
 - ``read_trajectory(path)`` / ``write_trajectory(trajectory, path)`` -> ``Trajectory``;
 - ``smooth(trajectory, ...)`` -> ``SmoothResult``; ``evaluate(estimate, ground_truth, ...)``
   -> ``Errors`` (APE, RPE);
+- ``marginals(graph, poses, chart, ids)`` -> (n, k, k) marginal covariances of the poses;
+  ``joint_marginal(graph, poses, i, j, chart)`` -> the joint of two poses and the covariance of
+  their relative pose;
 - the rooms: ``lie``, ``graph``, ``io``, ``optimizer``, ``smoothing``, ``trajectory``,
-  ``conventions``, ``identities``, ``plots``, ``bridge`` (GTSAM interop), and the
-  sheet's factors in the top-level package ``factors``.
+  ``conventions``, ``identities``, ``plots``, ``bridge`` (GTSAM interop), ``uncertainty``, and
+  the sheet's factors in the top-level package ``factors``.
 """
 
 from __future__ import annotations
@@ -27,6 +30,8 @@ _API = {
     "write_trajectory": ("posegraph.io.trajectory", "write_trajectory"),
     "smooth": ("posegraph.smoothing", "smooth"),
     "evaluate": ("posegraph.trajectory.metrics", "evaluate"),
+    "marginals": ("posegraph.uncertainty", "marginals"),
+    "joint_marginal": ("posegraph.uncertainty", "joint_marginal"),
     "PoseGraph": ("posegraph.graph.model", "PoseGraph"),
     "Trajectory": ("posegraph.trajectory.model", "Trajectory"),
     "Result": ("posegraph.optimizer.result", "Result"),
@@ -35,7 +40,19 @@ _API = {
     "Errors": ("posegraph.trajectory.metrics", "Errors"),
     "InputError": ("posegraph.errors", "InputError"),
 }
-_ROOMS = ("lie", "graph", "io", "optimizer", "smoothing", "trajectory", "conventions", "identities", "plots", "bridge")
+_ROOMS = (
+    "lie",
+    "graph",
+    "io",
+    "optimizer",
+    "smoothing",
+    "trajectory",
+    "conventions",
+    "identities",
+    "plots",
+    "bridge",
+    "uncertainty",
+)
 
 __all__ = ["__version__", *_API, *_ROOMS]
 

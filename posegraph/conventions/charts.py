@@ -26,6 +26,13 @@ So vectors move by ``M``, covariances by ``M Sigma M^T``, information by
 ``S^T J(S xi) S`` for a left chart and ``S^T J(-S xi) S`` (the right Jacobian)
 for a right one; the logarithm's is its inverse; the adjoint is ``S^T Ad S``.
 
+SE(2) counterparts (tangent ``[x, y, theta]``, translation first, as GTSAM's
+Pose2, Sophus's SE2 and manif's SE2 order it): every chart keeps its side, and
+its order is ``[x, y, theta]`` except left-rot's, ``[theta, x, y]`` (so in 2D
+gtsam and sophus are one chart).  The SE(2) adjoint in ``[x, y, theta]`` is
+``[[C, (t_y, -t_x)^T], [0, 1]]``; ``tangent_map_se2`` and
+``convert_covariance_se2`` are ``M_ab`` and ``M Sigma M^T`` with it.
+
 g2o's ``EdgeSE3`` error is ``[t, q_vec]``, the quaternion's vector part being
 about ``phi / 2``, while GTSAM, Ceres, SE-Sync and this project apply the
 file's information to the rotation vector ``phi``.  To first order
@@ -56,6 +63,9 @@ __all__ = [
     "convert_information",
     "convert_jacobian",
     "between_jacobians",
+    "adjoint_se2",
+    "tangent_map_se2",
+    "convert_covariance_se2",
     "G2O_ROTATION_SCALE",
     "information_g2o_to_phi",
     "information_phi_to_g2o",
@@ -64,17 +74,24 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Chart:
-    """A perturbation side ('left' or 'right') and a tangent order ('rho-phi' or 'phi-rho')."""
+    """A perturbation side ('left' or 'right') and a tangent order ('rho-phi' or 'phi-rho');
+    ``order_2d``: the order of its SE(2) counterpart (see the module docstring)."""
 
     name: str
     side: str
     order: str
     used_by: str = ""
+    order_2d: str = "rho-phi"
 
     @property
     def s(self) -> np.ndarray:
         """S: chart order -> the sheet's order ([rho, phi])."""
         return np.eye(6) if self.order == "rho-phi" else SWAP
+
+    @property
+    def s2(self) -> np.ndarray:
+        """The SE(2) S (3, 3): this chart's SE(2) order -> [x, y, theta]."""
+        return np.eye(3) if self.order_2d == "rho-phi" else _ROTATION_FIRST_2D
 
     @property
     def label(self) -> str:
@@ -132,9 +149,10 @@ CHARTS: dict[str, Chart] = {
         Chart("barfoot", "left", "rho-phi", "Barfoot's sheet, posegraph"),
         Chart("gtsam", "right", "phi-rho", "GTSAM Pose3"),
         Chart("sophus", "right", "rho-phi", "Sophus, manif, jaxlie"),
-        Chart("left-rot", "left", "phi-rho", "left perturbation, rotation first"),
+        Chart("left-rot", "left", "phi-rho", "left perturbation, rotation first", "phi-rho"),
     )
 }
+_ROTATION_FIRST_2D = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])  # [theta, x, y] -> [x, y, theta]
 ALIASES = {"manif": "sophus", "jaxlie": "sophus", "left": "barfoot", "right": "sophus", "posegraph": "barfoot"}
 
 
@@ -197,6 +215,43 @@ def between_jacobians(
     sheet = CHARTS["barfoot"]
     rows = c.s.T
     return c.from_sheet(e), rows @ convert_jacobian(-hj, sheet, c, ti), rows @ convert_jacobian(hj, sheet, c, tj)
+
+
+def adjoint_se2(t: ArrayLike) -> np.ndarray:
+    """Ad(T) (..., 3, 3) of homogeneous SE(2) poses (..., 3, 3), tangent [x, y, theta]: [[C, (t_y, -t_x)], [0, 1]]."""
+    t = np.asarray(t, dtype=float)
+    out = np.zeros(t.shape[:-2] + (3, 3))
+    out[..., :2, :2] = t[..., :2, :2]
+    out[..., 0, 2] = t[..., 1, 2]
+    out[..., 1, 2] = -t[..., 0, 2]
+    out[..., 2, 2] = 1.0
+    return out
+
+
+def tangent_map_se2(a: Chart, b: Chart, t: ArrayLike) -> np.ndarray:
+    """The SE(2) M_ab(T) = S2_b^T Ad(T)^(s_a - s_b) S2_a (..., 3, 3) at poses T (..., 3, 3)."""
+    t = np.asarray(t, dtype=float)
+    power = (a.side == "right") - (b.side == "right")
+    if power == 0:
+        ad = np.broadcast_to(np.eye(3), t.shape[:-2] + (3, 3))
+    else:
+        ad = adjoint_se2(t) if power > 0 else adjoint_se2(_inverse_se2(t))
+    return b.s2.T @ ad @ a.s2
+
+
+def convert_covariance_se2(sigma: ArrayLike, a: Chart, b: Chart, t: ArrayLike) -> np.ndarray:
+    """M Sigma M^T (..., 3, 3): the covariance of a perturbation of an SE(2) pose T, from chart a to b."""
+    m = tangent_map_se2(a, b, t)
+    return m @ np.asarray(sigma, dtype=float) @ np.swapaxes(m, -1, -2)
+
+
+def _inverse_se2(t: np.ndarray) -> np.ndarray:
+    ct = np.swapaxes(t[..., :2, :2], -1, -2)
+    out = np.zeros_like(t)
+    out[..., :2, :2] = ct
+    out[..., :2, 2] = -np.einsum("...ij,...j->...i", ct, t[..., :2, 2])
+    out[..., 2, 2] = 1.0
+    return out
 
 
 G2O_ROTATION_SCALE = 0.5
