@@ -100,6 +100,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="stop when the cost decreases by less than TOL relative (default 1e-8)",
     )
     add_information(p)
+    from ..conventions import ALIASES, CHARTS
+
+    p.add_argument(
+        "--covariances",
+        metavar="FILE",
+        help="write every pose's marginal covariance at the result: .npz (arrays ids, cov, chart) or .json",
+    )
+    p.add_argument(
+        "--chart",
+        default="barfoot",
+        choices=(*CHARTS, *ALIASES),
+        metavar="NAME",
+        help="chart of --covariances: barfoot (left, [rho, phi]; default), gtsam (right, [omega, v]), "
+        "sophus = manif = jaxlie (right, [v, omega]), left-rot (left, [omega, v])",
+    )
     p.add_argument("--plot", metavar="FILE.png", help="before/after trajectories and cost per iteration (PNG)")
     p.add_argument(
         "--report",
@@ -138,10 +153,20 @@ def run(args: argparse.Namespace) -> int:
     from ..io import datasets
     from ..optimizer import LMParams, parse_robust, resolve_backend, solve
 
+    if args.covariances:
+        from ..io.covariances import covariance_format
+
+        with usage_errors("--covariances"):
+            covariance_format(args.covariances)
     check_files(
         args,
         [("", args.input, graph_file(args.input))],
-        [("--output", args.output), ("--report", args.report), ("--plot", args.plot)],
+        [
+            ("--output", args.output),
+            ("--report", args.report),
+            ("--plot", args.plot),
+            ("--covariances", args.covariances),
+        ],
     )
     with usage_errors("--robust"):
         loss, gnc = parse_robust(args.robust, args.known_inliers)
@@ -179,18 +204,31 @@ def run(args: argparse.Namespace) -> int:
         _summary(graph, result)
         print("posegraph optimize: the optimisation did not reduce the cost; nothing written", file=sys.stderr)
         return EXIT_FAILED
-    _write(args, graph, result)
+    cov = None
+    if args.covariances:
+        from ..uncertainty import marginals
+
+        cov = marginals(graph, result.poses, chart=args.chart, loss=loss)
+    _write(args, graph, result, cov)
     _summary(graph, result)
-    show_outputs(args, ("written", args.output), ("report", args.report), ("plot", args.plot))
+    show_outputs(
+        args, ("written", args.output), ("report", args.report), ("plot", args.plot), ("covariances", args.covariances)
+    )
     return EXIT_OK
 
 
-def _write(args: argparse.Namespace, graph, result) -> None:
-    """The optimised graph, the report and the plot: all or none."""
+def _write(args: argparse.Namespace, graph, result, cov=None) -> None:
+    """The optimised graph, the report, the plot and the covariances: all or none."""
+    from ..conventions import chart
     from ..io.atomic import json_bytes
     from ..io.g2o import encode_g2o
 
-    with outputs(args, ("--output", args.output), ("--report", args.report), ("--plot", args.plot)) as out:
+    named = [("--output", args.output), ("--report", args.report), ("--plot", args.plot)]
+    with outputs(args, *named, ("--covariances", args.covariances)) as out:
+        if args.covariances:
+            from ..io.covariances import encode_covariances
+
+            out.write(3, encode_covariances(args.covariances, graph.ids, cov, chart(args.chart).name))
         if args.output:
             written = graph.with_poses(result.poses)
             if args.drop_outliers and result.robust is not None:
@@ -213,6 +251,7 @@ def _write(args: argparse.Namespace, graph, result) -> None:
             out.write(1, json_bytes(report))
         if args.plot:
             from ..plots import plot_optimization
+            from ..uncertainty import position_covariances
 
             with out.writing(2) as plot:
                 plot_optimization(
@@ -224,6 +263,7 @@ def _write(args: argparse.Namespace, graph, result) -> None:
                     edges=(graph.edge_i, graph.edge_j),
                     file_cost=result.file_cost,
                     rejected=None if result.robust is None else result.robust.rejected,
+                    position_cov=None if cov is None else position_covariances(cov, result.poses, args.chart),
                 )
 
 

@@ -21,6 +21,7 @@ def plot_optimization(
     edges: tuple[np.ndarray, np.ndarray] | None = None,
     file_cost: float | None = None,
     rejected: np.ndarray | None = None,
+    position_cov: np.ndarray | None = None,
 ) -> None:
     """Before/after trajectories (3D view and top view for 3D graphs, top view for 2D) and
     the cost per iteration on a log scale, as one PNG written atomically.
@@ -28,7 +29,8 @@ def plot_optimization(
     ``before``/``after``: poses (n, d+1, d+1) in vertex order; ``costs``: cost at iterations 0..k;
     ``edges``: (i, j) vertex indices, drawn faintly on the result (loop closures show up);
     ``file_cost``: the cost at the file's poses, drawn as a reference line when the start differs;
-    ``rejected``: indices into ``edges`` of the edges GNC rejected, drawn in magenta over the others.
+    ``rejected``: indices into ``edges`` of the edges GNC rejected, drawn in magenta over the others;
+    ``position_cov``: world-frame position covariances (n, d, d) of ``after``: 2-sigma ellipses in the top view.
     """
     three_d = before.shape[-1] == 4
     fig = figure(figsize=(15 if three_d else 11, 5.2), dpi=110)
@@ -51,6 +53,10 @@ def plot_optimization(
         _draw_edges(ax, pa, edges, rejected)
     ax.plot(pb[:, 0], pb[:, 1], color="tab:red", lw=0.7, alpha=0.6, label="initial")
     ax.plot(pa[:, 0], pa[:, 1], color="tab:blue", lw=0.9, label="optimised")
+    if position_cov is not None:  # world-frame position covariances (n, d, d) of ``after``
+        from .ellipses import draw_translation_ellipses
+
+        draw_translation_ellipses(ax, after, position_cov)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_title("top view (x, y)")
     ax.set_xlabel("x [m]")
