@@ -416,20 +416,20 @@ def test_translation_ellipses_are_drawn_for_a_thinned_subset(grid, grid_marginal
     assert draw_translation_ellipses(ax, poses[:1], cov[:1]) is None
 
 
-def test_the_pass_holds_openblas_to_one_thread_and_restores_it():
+def test_the_pass_holds_blas_to_one_thread_and_restores_it():
+    from threadpoolctl import threadpool_info
+
     from posegraph.uncertainty import tree
 
-    found = tree._openblas_threads()
-    if found is None:
-        pytest.skip("numpy's BLAS is not an OpenBLAS found in /proc/self/maps")
-    getter = found[1]
-    before = getter()
+    def threads() -> list[int]:
+        return [info["num_threads"] for info in threadpool_info() if info["user_api"] == "blas"]
+
+    before = threads()
+    if not before:
+        pytest.skip("no BLAS that threadpoolctl knows")
     with tree.one_blas_thread():
-        assert getter() == 1
-        with tree.one_blas_thread():
-            assert getter() == 1
-        assert getter() == 1
-    assert getter() == before
+        assert set(threads()) == {1}
+    assert threads() == before
     with pytest.raises(RuntimeError), tree.one_blas_thread():
         raise RuntimeError
-    assert getter() == before
+    assert threads() == before

@@ -23,68 +23,19 @@ against 6 ms); idle, they gain 0-20% (docs/covariances.md).
 from __future__ import annotations
 
 import contextlib
-import ctypes
-import functools
-import threading
-from collections.abc import Callable, Iterator
 
 import gtsam
 import numpy as np
 
 __all__ = ["all_marginals", "joint_marginal", "one_blas_thread"]
 
-_OPENBLAS_NAMES = ("scipy_openblas", "openblas")  # numpy >= 2 wheels, numpy 1 wheels and system OpenBLAS
-_SUFFIXES = ("64_", "")
 
+def one_blas_thread() -> contextlib.AbstractContextManager:
+    """numpy's BLAS on one thread inside the block (threadpoolctl), as many as before after it.
+    Process-wide while it lasts."""
+    from threadpoolctl import threadpool_limits
 
-@functools.cache
-def _openblas_threads() -> tuple[Callable, Callable] | None:
-    """(set_num_threads, get_num_threads) of the OpenBLAS this process has loaded (Linux: found in
-    /proc/self/maps), or None (another BLAS, another system)."""
-    try:
-        with open("/proc/self/maps", encoding="utf-8", errors="replace") as maps:
-            paths = sorted({line.split()[-1] for line in maps if "openblas" in line.lower() and "/" in line})
-    except OSError:
-        return None
-    for path in paths:
-        try:
-            lib = ctypes.CDLL(path)
-        except OSError:
-            continue
-        for name in _OPENBLAS_NAMES:
-            for suffix in _SUFFIXES:
-                setter = getattr(lib, f"{name}_set_num_threads{suffix}", None)
-                getter = getattr(lib, f"{name}_get_num_threads{suffix}", None)
-                if setter is not None and getter is not None:
-                    return setter, getter
-    return None
-
-
-_LOCK = threading.Lock()
-_HELD = {"depth": 0, "before": 1}  # blocks open (any thread) and the thread count to restore after the last
-
-
-@contextlib.contextmanager
-def one_blas_thread() -> Iterator[None]:
-    """numpy's OpenBLAS on one thread inside the block, as many as before once the last such block (of any
-    thread) is left; nothing where no OpenBLAS is found.  Process-wide while it lasts."""
-    found = _openblas_threads()
-    if found is None:
-        yield
-        return
-    setter, getter = found
-    with _LOCK:
-        if _HELD["depth"] == 0:
-            _HELD["before"] = int(getter())
-            setter(1)
-        _HELD["depth"] += 1
-    try:
-        yield
-    finally:
-        with _LOCK:
-            _HELD["depth"] -= 1
-            if _HELD["depth"] == 0:
-                setter(_HELD["before"])
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _clique_joint(
