@@ -494,3 +494,10 @@ def test_a_reader_that_goes_away_is_no_traceback():
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 141 and err == "", err
+
+
+def test_a_link_into_a_missing_directory_names_that_directory(tmp_path) -> None:
+    link = tmp_path / "out.g2o"
+    link.symlink_to(tmp_path / "nodir" / "x.g2o")
+    run = cli("optimize", "tinyGrid3D", "-o", str(link))
+    assert_one_line_error(run, f"directory {tmp_path / 'nodir'} does not exist")

@@ -4,6 +4,7 @@ to a local minimum that GTSAM's own LM confirms, written back with the file's in
 from __future__ import annotations
 
 import warnings
+from dataclasses import replace
 
 import gtsam
 import numpy as np
@@ -89,3 +90,20 @@ def test_a_sound_file_reads_the_same_in_clip_and_strict() -> None:
     strict, _ = read(text, "strict")
     np.testing.assert_array_equal(clip.information, strict.information)
     assert clip.repaired.size == 0 and not [n for n in notes if "positive definite" in n]
+
+
+@pytest.mark.parametrize("mode", ["block-diagonal", "isotropic"])
+def test_a_block_with_no_positive_eigenvalue_is_refused_by_the_block_modes(mode) -> None:
+    """Nothing to clip in a zero (or negative definite) rotation block: one line, the edge's line; clip reads it."""
+    graph = make_graph("grid", 27, seed=1).graph
+    info = graph.information.copy()
+    info[5, 3:, 3:] *= -1.0  # the rotation block negative definite
+    text = format_g2o(replace(graph, information=info))
+    with pytest.raises(InputError) as refused:
+        parse_g2o(text, name="b.g2o", information=mode)
+    line = int(parse_g2o(format_g2o(graph), name="g").edge_lines[5])
+    assert str(refused.value).startswith(f"b.g2o:{line}: --information {mode}: a diagonal block")
+    clipped, _ = read(text, "clip")
+    assert inf.diagnose(clipped.information).ok and clipped.repaired.tolist() == [5]
+    with pytest.raises(ValueError, match="no positive eigenvalue"):
+        inf.isotropic(info)

@@ -13,11 +13,13 @@ broken matrix is read is a choice, ``mode``, one of ``MODES``:
   matrices are untouched, bit for bit, however ill-conditioned.
 - ``block-diagonal``: every matrix loses its translation-rotation cross terms
   (SE-Sync's reading of the two diagonal blocks); a block still not positive
-  definite is then clipped as above.
+  definite is then clipped as above, and a block with no positive eigenvalue
+  at all (nothing to clip) is refused.
 - ``isotropic``: SE-Sync's reading, for every edge: translation precision
   ``d / trace(inv(I_tt))`` times the identity, rotation precision
   ``r / trace(inv(I_rr))`` times the identity (``d, r`` = 3, 3 in 3D; 2, 1 in
-  2D), cross terms dropped; a block that is not positive definite is clipped first.
+  2D), cross terms dropped; a block that is not positive definite is clipped first
+  (refused, as above, when it has no positive eigenvalue).
 
 A matrix with no positive eigenvalue carries no information and is refused in
 every mode.  Matrices are in the sheet's order (``[rho, phi]``: x, y, z, roll,
@@ -42,6 +44,7 @@ __all__ = [
     "repair",
     "cross_term_causes",
     "describe",
+    "empty_blocks",
 ]
 
 MODES = ("clip", "strict", "block-diagonal", "isotropic")
@@ -146,9 +149,27 @@ def _split(k: int) -> int:
     return 3 if k == 6 else 2
 
 
+def empty_blocks(information: np.ndarray) -> np.ndarray:
+    """(e,) indices of the matrices (m, k, k) whose translation or rotation block has no positive
+    eigenvalue: ``block-diagonal`` and ``isotropic`` cannot read them (clip the whole matrix instead)."""
+    info = _symmetric(information)
+    if not len(info):
+        return np.zeros(0, dtype=np.intp)
+    d = _split(info.shape[-1])
+    blocks = (info[:, :d, :d], info[:, d:, d:])
+    empty = np.zeros(len(info), dtype=bool)
+    for block in blocks:
+        empty |= ~(np.linalg.eigvalsh(block)[:, -1] > 0)
+    return np.flatnonzero(empty)
+
+
 def block_diagonal(information: np.ndarray) -> np.ndarray:
-    """The translation and rotation blocks of each matrix (m, k, k), cross terms dropped, each block clipped."""
+    """The translation and rotation blocks of each matrix (m, k, k), cross terms dropped, each block clipped.
+    ValueError for a block with no positive eigenvalue (``empty_blocks``): nothing to clip."""
     info = np.asarray(information, dtype=float)
+    empty = empty_blocks(info)
+    if empty.size:
+        raise ValueError(f"matrix {int(empty[0])}: a diagonal block has no positive eigenvalue")
     d = _split(info.shape[-1])
     out = np.zeros_like(info)
     out[:, :d, :d] = clip(info[:, :d, :d])

@@ -262,7 +262,7 @@ def target_problem(path: str | os.PathLike, force: bool = False, probe: bool = T
         return READ_ONLY
     directory = os.path.dirname(real)
     if not os.path.isdir(directory):
-        return f"directory {os.path.dirname(os.path.abspath(os.fspath(path)))} does not exist"
+        return f"directory {directory} does not exist"
     if probe:
         try:
             with signals_deferred():

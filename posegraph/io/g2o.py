@@ -595,6 +595,14 @@ def _read_information(
         raise InputError(name, int(e_k[broken[0]]) + 1, _broken_summary(read, broken, e_k, ends, upper, "strict"))
     if not finite.all() or diagnosis.empty.size or mode == "strict":
         return read, np.zeros(0, dtype=np.intp), None
+    empty = info_modes.empty_blocks(read) if mode in ("block-diagonal", "isotropic") else []
+    if len(empty):
+        raise InputError(
+            name,
+            int(e_k[empty[0]]) + 1,
+            f"--information {mode}: a diagonal block of the information matrix has no positive eigenvalue "
+            f"(no information to read; {len(empty)} such matrices); --information clip reads the whole matrix",
+        )
     repaired_all, _ = info_modes.repair(read, mode)
     note = _broken_summary(read, broken, e_k, ends, upper, mode) if broken.size else None
     return repaired_all, broken, note
@@ -613,7 +621,7 @@ def _broken_summary(
     if _toro_order(upper[broken[0]]):
         cause += f"; {_TORO_HINT}"
     done = {
-        "strict": "refused (--information clip, block-diagonal or isotropic reads them)",
+        "strict": "refused (--information clip repairs them; block-diagonal and isotropic drop the cross terms)",
         "clip": f"repaired by clip (eigenvalues raised to {info_modes.FLOOR:g} lambda_max)",
         "block-diagonal": "read block-diagonal (cross terms dropped, blocks clipped)",
         "isotropic": "read isotropic, as every edge (SE-Sync's precisions)",
