@@ -42,6 +42,7 @@ __all__ = [
     "block_diagonal",
     "isotropic",
     "repair",
+    "check_mode",
     "cross_term_causes",
     "describe",
     "empty_blocks",
@@ -128,13 +129,16 @@ def diagnose(information: np.ndarray) -> Diagnosis:
     return Diagnosis(suspect[indefinite], suspect[singular], suspect[empty])
 
 
-def clip(information: np.ndarray) -> np.ndarray:
+def clip(information: np.ndarray, broken: np.ndarray | None = None) -> np.ndarray:
     """Each matrix (m, k, k) that is not positive definite (``diagnose``) rebuilt from its
     eigen-decomposition with every eigenvalue below ``FLOOR * lambda_max`` raised to it
-    (``V max(Lambda, floor) V^T``, symmetrised); the others returned as given (bit for bit)."""
+    (``V max(Lambda, floor) V^T``, symmetrised); the others returned as given (bit for bit).
+    ``broken``: their indices when the caller has diagnosed them already (``Diagnosis.broken``)."""
     out = np.array(information, dtype=float)
-    d = diagnose(out) if len(out) else None
-    change = np.zeros(0, dtype=np.intp) if d is None else np.union1d(d.indefinite, d.singular)
+    if broken is not None:
+        change = np.asarray(broken, dtype=np.intp)
+    else:
+        change = diagnose(out).broken if len(out) else np.zeros(0, dtype=np.intp)
     if not change.size:
         return out
     lam, vec = np.linalg.eigh(_symmetric(out[change]))
@@ -190,19 +194,29 @@ def isotropic(information: np.ndarray) -> np.ndarray:
     return out
 
 
-def repair(information: np.ndarray, mode: str = "clip") -> tuple[np.ndarray, np.ndarray]:
+def check_mode(mode: str) -> str:
+    """``mode`` if it is one of ``MODES``, else ValueError naming the parameter first."""
+    if mode not in MODES:
+        raise ValueError(f"information {mode!r} is unknown: expected one of {', '.join(MODES)}")
+    return mode
+
+
+def repair(
+    information: np.ndarray, mode: str = "clip", broken: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """(the information as ``mode`` reads it (m, k, k), indices of the matrices it changed).
 
     ``strict`` changes nothing (the caller refuses a graph whose diagnosis is not ok);
     ``isotropic`` and ``block-diagonal`` change every matrix that has cross terms or unequal
-    diagonal entries, ``clip`` only the broken ones.
+    diagonal entries, ``clip`` only the broken ones (``broken``: their indices, if known).
     """
-    if mode not in MODES:
-        raise ValueError(f"information mode {mode!r} is unknown: expected one of {', '.join(MODES)}")
     info = np.asarray(information, dtype=float)
-    if mode == "strict":
+    if check_mode(mode) == "strict":
         return info, np.zeros(0, dtype=np.intp)
-    out = {"clip": clip, "block-diagonal": block_diagonal, "isotropic": isotropic}[mode](info)
+    if mode == "clip":
+        out = clip(info, broken)
+    else:
+        out = {"block-diagonal": block_diagonal, "isotropic": isotropic}[mode](info)
     changed = np.flatnonzero(np.any(out != info, axis=(1, 2))) if len(info) else np.zeros(0, dtype=np.intp)
     return out, changed
 

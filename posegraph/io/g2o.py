@@ -586,8 +586,7 @@ def _read_information(
     ``strict`` refuses not positive definite matrices (the count, the first five lines, the likely
     cause); a matrix with no positive eigenvalue, or not finite, is left to ``_check_information``.
     """
-    if mode not in info_modes.MODES:
-        raise ValueError(f"information {mode!r} is unknown: expected one of {', '.join(info_modes.MODES)}")
+    info_modes.check_mode(mode)
     finite = np.isfinite(read).all(axis=(1, 2))
     diagnosis = info_modes.diagnose(np.where(finite[:, None, None], read, 0.0))
     broken = np.setdiff1d(diagnosis.broken, np.flatnonzero(~finite))
@@ -603,7 +602,7 @@ def _read_information(
             f"--information {mode}: a diagonal block of the information matrix has no positive eigenvalue "
             f"(no information to read; {len(empty)} such matrices); --information clip reads the whole matrix",
         )
-    repaired_all, _ = info_modes.repair(read, mode)
+    repaired_all, _ = info_modes.repair(read, mode, broken=broken)  # clip: no second diagnosis
     note = _broken_summary(read, broken, e_k, ends, upper, mode) if broken.size else None
     return repaired_all, broken, note
 

@@ -46,11 +46,10 @@ from .params import LMParams, converged
 from .problem import between_factors
 from .result import Iteration, ProgressCallback, Rejection, Result
 
-__all__ = ["OPTIMIZERS", "GAUGE_SIGMA", "GNC_INLIER_PROBABILITY", "custom_edges", "gauge_priors", "gnc_params", "run"]
+__all__ = ["OPTIMIZERS", "GAUGE_SIGMA", "custom_edges", "gauge_priors", "gnc_params", "run"]
 
 OPTIMIZERS = ("lm", "gn", "dogleg", "gnc")
 GAUGE_SIGMA = 1e-6
-GNC_INLIER_PROBABILITY = 0.99  # GNC's inlier threshold: the chi-square quantile of each edge's dimension
 
 
 def custom_edges(graph: PoseGraph, factor_sets) -> gtsam.NonlinearFactorGraph:
