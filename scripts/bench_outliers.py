@@ -28,71 +28,16 @@ import json
 import sys
 import time
 import warnings
-from dataclasses import replace
 
 import numpy as np
+
+from posegraph.graph.synthetic import add_false_loop_closures, loop_closure_edges
 
 GRAPHS_3D = ("sphere2500", "torus3D", "parking-garage", "smallGrid3D")
 GRAPHS_2D = ("intel", "city10000", "manhattan")
 RATES = (0.1, 0.3, 0.5, 0.7)
 METHODS_3D = ("pg-gnc", "gtsam-gnc", "gtsam-huber", "gtsam-cauchy", "pg-huber", "pg-cauchy")
 METHODS_2D = ("gtsam-gnc", "gtsam-huber", "gtsam-cauchy")
-
-
-def loop_closures(graph) -> np.ndarray:
-    """Indices of the edges that are not odometry (vertex ids not consecutive)."""
-    ids = np.asarray(graph.ids)
-    return np.flatnonzero(np.abs(ids[graph.edge_j] - ids[graph.edge_i]) != 1)
-
-
-def random_rotations(rng: np.random.Generator, k: int, dim: int) -> np.ndarray:
-    """k uniform rotations (k, dim, dim)."""
-    if dim == 2:
-        t = rng.uniform(-np.pi, np.pi, k)
-        return np.stack([np.stack([np.cos(t), -np.sin(t)], 1), np.stack([np.sin(t), np.cos(t)], 1)], 1)
-    q = rng.normal(size=(k, 4))
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    w, x, y, z = q.T
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], 1),
-            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], 1),
-            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], 1),
-        ],
-        1,
-    )
-
-
-def with_outliers(graph, rate: float, seed: int):
-    """(the graph with false loop closures appended, their edge indices); file records dropped."""
-    rng = np.random.default_rng(seed)
-    loops = loop_closures(graph)
-    k = max(1, round(rate * loops.size))
-    n, d = graph.num_vertices, graph.dim
-    i = rng.integers(0, n, size=4 * k)
-    j = rng.integers(0, n, size=4 * k)
-    ok = np.abs(i - j) > 1
-    i, j = i[ok][:k], j[ok][:k]
-    pos = graph.poses[:, :d, d]
-    extent = np.ptp(pos, axis=0)
-    z = np.zeros((k, d + 1, d + 1))
-    z[:, :d, :d] = random_rotations(rng, k, d)
-    z[:, :d, d] = rng.uniform(-0.5, 0.5, (k, d)) * extent
-    z[:, d, d] = 1.0
-    info = graph.information[rng.choice(loops, size=k)] if loops.size else graph.information[:k]
-    m = graph.num_edges
-    out = replace(
-        graph,
-        edge_i=np.concatenate([graph.edge_i, i]).astype(np.intp),
-        edge_j=np.concatenate([graph.edge_j, j]).astype(np.intp),
-        measured=np.concatenate([graph.measured, z]),
-        information=np.concatenate([graph.information, info]),
-        edge_lines=None,
-        edge_tags=None,
-        edge_params=None,
-        source_text=None,
-    )
-    return out, np.arange(m, m + k)
 
 
 def rigid_rmse(est: np.ndarray, ref: np.ndarray) -> float:
@@ -165,12 +110,13 @@ def bench(graphs, rates, seeds: int, init: str, log, only=None) -> list[dict]:
         ref = solve(graph)
         methods = [m for m in (METHODS_3D if graph.dim == 3 else METHODS_2D) if not only or m in only]
         log(
-            f"{name}: {graph.num_vertices} poses, {graph.num_edges} edges, {loop_closures(graph).size} loop closures, "
+            f"{name}: {graph.num_vertices} poses, {graph.num_edges} edges, "
+            f"{loop_closure_edges(graph).size} loop closures, "
             f"outlier-free optimum {ref.final_cost:.9g}"
         )
         for rate in rates:
             for seed in range(seeds):
-                noisy, outliers = with_outliers(graph, rate, seed)
+                noisy, outliers = add_false_loop_closures(graph, rate, seed)
                 for method in methods:
                     row = measure(method, noisy, graph, outliers, ref.final_cost, ref.poses, init)
                     row.update(graph=name, rate=rate, seed=seed, outliers=int(outliers.size))
@@ -270,7 +216,7 @@ def write_corrupted(spec: str, out: str) -> int:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         graph = datasets.load(name)
-    noisy, outliers = with_outliers(graph, float(rate), int(seed))
+    noisy, outliers = add_false_loop_closures(graph, float(rate), int(seed))
     write_g2o(noisy, out)
     print(f"{out}: {noisy.num_edges} edges, the last {outliers.size} false loop closures")
     return 0

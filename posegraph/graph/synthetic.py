@@ -23,9 +23,19 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..lie import se3
+from ..lie.rotations import quaternion_to_matrix
 from .model import PoseGraph
 
-__all__ = ["SHAPES", "SyntheticGraph", "compose_chain", "make_graph", "break_information"]
+__all__ = [
+    "SHAPES",
+    "SyntheticGraph",
+    "compose_chain",
+    "make_graph",
+    "break_information",
+    "loop_closure_edges",
+    "random_rotations",
+    "add_false_loop_closures",
+]
 
 SHAPES = ("sphere", "torus", "grid", "random_walk")
 
@@ -205,3 +215,57 @@ def break_information(graph: PoseGraph, fraction: float = 1 / 3, seed: int = 0, 
         value = rng.choice([-1.0, 1.0], size=chosen.size) * scale
         info[chosen, 2, axis] = info[chosen, axis, 2] = value
     return replace(graph, information=info)
+
+
+def loop_closure_edges(graph: PoseGraph) -> np.ndarray:
+    """Indices of the edges that are not odometry (vertex ids not consecutive)."""
+    ids = np.asarray(graph.ids)
+    return np.flatnonzero(np.abs(ids[graph.edge_j] - ids[graph.edge_i]) != 1)
+
+
+def random_rotations(rng: np.random.Generator, k: int, dim: int) -> np.ndarray:
+    """k uniform rotations (k, dim, dim): angles uniform in 2D, unit quaternions from a normal in 3D."""
+    if dim == 2:
+        t = rng.uniform(-np.pi, np.pi, k)
+        return np.stack([np.stack([np.cos(t), -np.sin(t)], 1), np.stack([np.sin(t), np.cos(t)], 1)], 1)
+    q = rng.normal(size=(k, 4))  # [w, x, y, z], normalised: uniform on the sphere of unit quaternions
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    return quaternion_to_matrix(q[:, [1, 2, 3, 0]])
+
+
+def add_false_loop_closures(graph: PoseGraph, rate: float, seed: int = 0) -> tuple[PoseGraph, np.ndarray]:
+    """The graph with ``round(rate * loop closures)`` false loop closures appended (at least one), and their
+    edge indices (k,).
+
+    Between random pose pairs whose indices are not consecutive, with a uniform random rotation, a
+    translation uniform in the graph's extent (each axis in +-1/2 of it) and the information of a randomly
+    drawn true loop closure (the first edges' when there is none).  The file's records are dropped: the
+    result is written from its arrays."""
+    rng = np.random.default_rng(seed)
+    loops = loop_closure_edges(graph)
+    k = max(1, round(rate * loops.size))
+    n, d = graph.num_vertices, graph.dim
+    i = rng.integers(0, n, size=4 * k)
+    j = rng.integers(0, n, size=4 * k)
+    ok = np.abs(i - j) > 1
+    i, j = i[ok][:k], j[ok][:k]
+    pos = graph.poses[:, :d, d]
+    extent = np.ptp(pos, axis=0)
+    z = np.zeros((k, d + 1, d + 1))
+    z[:, :d, :d] = random_rotations(rng, k, d)
+    z[:, :d, d] = rng.uniform(-0.5, 0.5, (k, d)) * extent
+    z[:, d, d] = 1.0
+    info = graph.information[rng.choice(loops, size=k)] if loops.size else graph.information[:k]
+    m = graph.num_edges
+    out = replace(
+        graph,
+        edge_i=np.concatenate([graph.edge_i, i]).astype(np.intp),
+        edge_j=np.concatenate([graph.edge_j, j]).astype(np.intp),
+        measured=np.concatenate([graph.measured, z]),
+        information=np.concatenate([graph.information, info]),
+        edge_lines=None,
+        edge_tags=None,
+        edge_params=None,
+        source_text=None,
+    )
+    return out, np.arange(m, m + k)
