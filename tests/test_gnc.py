@@ -9,7 +9,8 @@ import json
 import numpy as np
 import pytest
 
-from posegraph.graph.synthetic import make_graph
+from posegraph.graph.synthetic import add_false_loop_closures, make_graph
+from posegraph.io import datasets
 from posegraph.io.g2o import read_g2o, write_g2o
 from posegraph.optimizer import GncParams, parse_robust, solve
 from posegraph.optimizer.gnc import (
@@ -150,6 +151,52 @@ def test_the_result_is_the_optimum_without_the_outliers(synth, gnc_result):
     clean = without_edges(synth.graph, synth.outliers)
     best = solve(clean, init="file", params=LMParams(relative_tol=1e-12))
     assert graph_cost(clean, gnc_result.poses) == pytest.approx(best.final_cost, rel=1e-6)
+
+
+@pytest.fixture(scope="module")
+def small_grid():
+    """smallGrid3D with 10% false loop closures (seed 0), where TLS at the 0.99 quantile also drops true edges."""
+    graph = datasets.load("smallGrid3D")
+    noisy, outliers = add_false_loop_closures(graph, 0.1, seed=0)
+    return graph, noisy, outliers
+
+
+def test_readmission_gives_back_the_true_edges_tls_rejects(small_grid):
+    graph, noisy, outliers = small_grid
+    plain = solve(noisy, init="file", gnc=GncParams(readmit=False))
+    full = solve(noisy, init="file", gnc=GncParams())
+    wrongly = np.setdiff1d(plain.robust.rejected, outliers)
+    assert wrongly.size > 0 and np.isin(outliers, plain.robust.rejected).all()
+    assert plain.robust.readmitted == ()
+    np.testing.assert_array_equal(full.robust.rejected, outliers)
+    np.testing.assert_array_equal(np.sort(full.robust.readmitted), wrongly)
+    # TLS prefers dropping them (its cost is lower), yet each fits within the threshold once it is back
+    c2 = CHI2_99[6]
+    known = known_inlier_edges(noisy.ids, noisy.edge_i, noisy.edge_j, "odometry")
+    assert (
+        tls_costs(edge_r2(noisy, plain.poses), c2, known).sum() < tls_costs(edge_r2(noisy, full.poses), c2, known).sum()
+    )
+    r2 = edge_r2(noisy, full.poses)
+    assert (r2[list(full.robust.readmitted)] <= c2).all()
+    assert (r2[outliers] > c2).all()
+    # and the result is the optimum of the graph without the false edges
+    from posegraph.optimizer import LMParams, graph_cost
+
+    best = solve(graph, init="file", params=LMParams(relative_tol=1e-12))
+    assert graph_cost(graph, full.poses) == pytest.approx(best.final_cost, rel=1e-6)
+    assert full.robust.to_dict()["readmitted_edges"] == list(full.robust.readmitted)
+
+
+def test_readmission_stops_at_the_first_edge_that_does_not_fit(small_grid):
+    """Every rejected edge has a larger residual at the result than any readmitted one had when it was tried:
+    the pass goes in increasing order and the first misfit (a false edge here) ends it."""
+    _, noisy, outliers = small_grid
+    plain = solve(noisy, init="file", gnc=GncParams(readmit=False))
+    full = solve(noisy, init="file", gnc=GncParams())
+    r2 = edge_r2(noisy, plain.poses)
+    tried = r2[list(full.robust.readmitted)]
+    np.testing.assert_array_equal(tried, np.sort(tried))
+    assert r2[outliers].min() > tried.max()
 
 
 def test_refusals_name_the_parameter():

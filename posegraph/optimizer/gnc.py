@@ -30,15 +30,19 @@ The schedule (all edges at once, arrays of shape (m,)):
    when every weight is within ``weights_tol`` of 0 or 1, or the weighted cost
    changed by less than ``relative_cost_tol`` (``|c - c_prev| / max(c_prev,
    1e-7)``), or after ``max_iterations``; else ``mu <- mu_step mu``.
+4. Readmission (``readmit``, on by default; not in GTSAM): the rejected edges
+   are given back one at a time, smallest residual first, while each fits
+   within ``c2`` once it is back (:func:`readmit`).
 
 Every inner solve starts from the start poses, as GTSAM's does
 (``warm_start=True`` starts each from the last result instead: fewer inner
-iterations, but measured worse at 70% outliers, see ``docs/outliers.md``).
+iterations, but measured worse at 50-70% outliers, see ``docs/outliers.md``).
 Where posegraph's run is cheaper than GTSAM's: the solver holds only the edges
 of nonzero weight (rejected edges between far-apart poses stop filling in the
-elimination), and the stages before the last stop at GTSAM LM's default
-relative tolerance (1e-5) with the last one polished at the given
-``LMParams``.  An edge is rejected when its final weight is below 0.5.
+elimination), the first solve stops at a relative decrease of 1e-3 (its
+result only sets the first weights, at mu0), the stages after it at GTSAM
+LM's default relative tolerance (1e-5), and the last one is polished at the
+given ``LMParams``.  An edge is rejected when its final weight is below 0.5.
 """
 
 from __future__ import annotations
@@ -64,6 +68,7 @@ __all__ = [
     "tls_weights",
     "initial_mu",
     "tls_costs",
+    "readmit",
     "run",
 ]
 
@@ -72,6 +77,7 @@ INLIER_PROBABILITY = 0.99
 CHI2_99 = {6: 16.811893829770927, 3: 11.344866730144373}  # chi2_inv(0.99, dof), as GTSAM's Chi2inv
 MU_MIN = 1e-6  # GTSAM's floor on mu0
 STAGE_RELATIVE_TOL = 1e-5  # the inner solves' relative tolerance before the last (GTSAM LM's default)
+FIRST_RELATIVE_TOL = 1e-3  # the first (all weights 1) solve's: its result only sets the first weights
 REBUILD_ZEROS = 0.05  # rebuild the solver when more of its edges than this have weight 0 (fill-in)
 COST_FLOOR = 1e-7  # GTSAM's floor on the previous cost in the relative cost test
 
@@ -81,7 +87,8 @@ class GncParams:
     """GNC settings (GTSAM's ``GncParams`` defaults); ``threshold`` is ``c2`` on ``|R e|^2``.
 
     ``threshold`` None: ``CHI2_99`` of the edge dimension.  ``known_inliers``: ``odometry`` (edges between
-    consecutive vertex ids keep weight 1, as GTSAM's ``setKnownInliers``) or ``none``.
+    consecutive vertex ids keep weight 1, as GTSAM's ``setKnownInliers``) or ``none``.  ``readmit``: after
+    GNC, give rejected edges back whose least-squares fit stays within the threshold (see ``readmit``).
     """
 
     threshold: float | None = None
@@ -91,6 +98,7 @@ class GncParams:
     relative_cost_tol: float = 1e-5
     weights_tol: float = 1e-4
     warm_start: bool = False
+    readmit: bool = True
 
     def __post_init__(self) -> None:
         """ValueErrors naming the setting first (``robust`` for the threshold, the CLI's --robust)."""
@@ -240,7 +248,10 @@ def run(
         if progress:
             progress(history[-1])
 
+    # the first solve, every weight 1 and the outliers in, only sets the first weights: a looser tolerance
+    problem.lm_params = replace(stage_params, relative_tol=max(stage_params.relative_tol, FIRST_RELATIVE_TOL))
     result = problem.solve(weights, None)
+    problem.lm.params = problem.lm_params = stage_params
     stage(result)
     mu = initial_mu(problem.r2(poses), c2)
     termination = _first_termination(mu, unknown, result)
@@ -258,6 +269,12 @@ def run(
         problem.lm.params = problem.lm_params = lm_params
         result = problem.solve(weights, result.poses)
         stage(result)
+    readmitted: list[int] = []
+    if gnc.readmit and termination != "interrupted":
+        weights, result, readmitted, trial_iterations = readmit(problem, weights, result, known, c2)
+        inner += trial_iterations
+        if readmitted:
+            stage(result)
     rejection = Rejection(
         weights=weights,
         threshold=c2,
@@ -265,9 +282,46 @@ def run(
         known=np.asarray(known, dtype=np.intp),
         mu=tuple(mus),
         inner_iterations=inner,
+        readmitted=tuple(readmitted),
     )
     out = Result.from_history(result.poses, history, termination, time.perf_counter() - start_time, "posegraph")
     return replace(out, robust=rejection)
+
+
+def readmit(
+    problem: _Problem, weights: np.ndarray, result: Result, known: np.ndarray, c2: float
+) -> tuple[np.ndarray, Result, list[int], int]:
+    """Give rejected edges back whose least-squares fit stays within the threshold (the consensus check).
+
+    TLS rejects an edge when dropping it lowers the cost, which an inlier's fit sometimes does at the
+    0.99 quantile (about 1 in 100 true edges); the question a user asks is whether the edge is consistent
+    with the rest.  The rejected edges are tried one at a time, smallest ``r2`` at the GNC result
+    first: each is given weight 1 and LM solves from the current poses; it is kept when its own ``r2``
+    and that of every kept edge not a known inlier stay within ``c2`` (no kept edge newly above it).  The
+    first edge that fails ends the pass (the rest have larger residuals).  Returns the weights, the
+    result, the readmitted edge indices in order and the LM iterations the trials took.
+    """
+    unknown = np.ones(weights.size, dtype=bool)
+    unknown[known] = False
+    r2 = problem.r2(result.poses)
+    candidates = np.flatnonzero(unknown & (weights < 0.5))
+    readmitted: list[int] = []
+    iterations = 0
+    for edge in candidates[np.argsort(r2[candidates], kind="stable")].tolist():
+        trial = weights.copy()
+        trial[edge] = 1.0
+        kept = unknown & (trial >= 0.5)
+        over = int(np.count_nonzero(r2[kept] > c2))
+        out = problem.solve(trial, result.poses)
+        iterations += out.iterations
+        if out.termination == "interrupted":
+            break
+        trial_r2 = problem.r2(out.poses)
+        if trial_r2[edge] > c2 or np.count_nonzero(trial_r2[kept] > c2) > over:
+            break
+        weights, result, r2 = trial, out, trial_r2
+        readmitted.append(edge)
+    return weights, result, readmitted, iterations
 
 
 def _first_termination(mu: float, unknown: np.ndarray, result: Result) -> str | None:

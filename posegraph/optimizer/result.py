@@ -42,6 +42,7 @@ class Rejection:
         known: (k,) indices of the known-inlier edges.
         mu: the GNC parameter of each reweighted solve, in order (empty: no reweighting was needed).
         inner_iterations: Levenberg-Marquardt iterations over all solves (None where GTSAM does not say).
+        readmitted: edges GNC rejected and the consensus check gave back (``gnc.readmit``), in order.
     """
 
     weights: np.ndarray
@@ -50,6 +51,7 @@ class Rejection:
     known: np.ndarray
     mu: tuple[float, ...] = ()
     inner_iterations: int | None = None
+    readmitted: tuple[int, ...] = ()
 
     @property
     def rejected(self) -> np.ndarray:
@@ -66,6 +68,7 @@ class Rejection:
             "rejected_edges": self.rejected.tolist(),
             "mu": list(self.mu),
             "inner_iterations": self.inner_iterations,
+            "readmitted_edges": list(self.readmitted),
             "edge_weights": np.asarray(self.weights, dtype=float).tolist(),
         }
 
