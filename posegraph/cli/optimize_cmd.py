@@ -355,5 +355,7 @@ def _summary(graph, result) -> None:
         robust = result.robust
         print(
             f"GNC rejected {robust.rejected.size} of {graph.num_edges} edges (threshold {robust.threshold:.4g} on "
-            f"|r|^2, {len(robust.known)} known inliers: {robust.known_inliers})"
+            f"|r|^2, {len(robust.known)} known inliers: {robust.known_inliers}"
+            + (f"; {len(robust.readmitted)} readmitted" if robust.readmitted else "")
+            + ")"
         )

@@ -54,7 +54,7 @@ def _horner(reversed_coefficients: np.ndarray, x: np.ndarray) -> np.ndarray:
     return out
 
 
-_N = 40  # terms generated before truncation
+_N = 20  # terms generated before truncation (at most 14 are kept at SERIES_BELOW = 1)
 _B = bernoulli_numbers(2 * _N + 2)
 
 _SERIES = {
