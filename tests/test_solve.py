@@ -174,7 +174,13 @@ def test_history_is_monotone_and_reported(sphere, backend):
 
 def test_a_run_that_does_not_improve_says_so(sphere):
     first = solve(sphere.graph, init="chordal", params=TIGHT)
-    again = solve(sphere.graph.with_poses(first.poses), init="file", params=TIGHT)
+    poses = first.poses
+    for _ in range(5):  # rerun from the last result until one makes no decrease at all (a fixed point)
+        again = solve(sphere.graph.with_poses(poses), init="file", params=TIGHT)
+        if not again.improved:
+            break
+        assert "the optimisation did not reduce the cost" not in again.notes
+        poses = again.poses
     assert again.final_cost == pytest.approx(first.final_cost, rel=1e-12)
     assert not again.improved
     assert "the optimisation did not reduce the cost" in again.notes

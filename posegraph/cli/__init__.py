@@ -35,6 +35,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         try:
             signals.install()  # first: a signal from here on gives one line and exit 130 / 143
+            if argv is None:
+                _one_blas_thread()
             from .app import run
 
             args = list(sys.argv[1:] if argv is None else argv)
@@ -50,6 +52,16 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         _clean_up(restore=argv is not None)
     return signals.leave(code) if argv is None else code
+
+
+def _one_blas_thread() -> None:
+    """BLAS on one thread in this process unless the environment says otherwise (before numpy loads):
+    posegraph's numpy work is batches of small matrices, where a pool of BLAS threads only spins
+    (``optimize sphere2500``: 14% more CPU time with two threads, and no faster)."""
+    import os
+
+    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(name, "1")
 
 
 def _reader_gone(owner: bool) -> int:

@@ -6,15 +6,21 @@ system singular; for badly scaled information see below):
 
 1. Rotations: minimise ``sum_k kappa_k |R_j - R_i Z_k|_F^2`` over unconstrained
    d x d matrices, the anchors held at their poses' rotations, a linear least
-   squares problem in ``vec(R)`` (row-major: ``vec(R_i Z) = (1 kron Z^T) vec(R_i)``)
-   solved by GTSAM's sparse elimination; then project each result onto SO(d)
-   (nearest rotation by SVD).  ``kappa_k = dof / (2 tr(Sigma_R,k))`` with
+   squares problem; then project each result onto SO(d) (nearest rotation by
+   SVD).  Row ``a`` of ``R_j - R_i Z`` is ``r_j^a - Z^T r_i^a`` (``r^a`` the
+   rows as columns): the d rows are d separate problems with the same matrix
+   and different right-hand sides (from the anchors), so the matrix is
+   factored once (``R^T R = A^T A``, GTSAM's sequential elimination of the
+   d-dimensional system) and each row solved by two triangular solves,
+   ``x = R^-1 R^-T A^T b``.  ``kappa_k = dof / (2 tr(Sigma_R,k))`` with
    ``Sigma_R,k`` the inverse of the edge's rotation information block (SE-Sync's
    information-divergence-minimising isotropic weight; dof = 3 in 3D, 1 in 2D).
 2. Translations, rotations fixed: minimise ``sum_k |L_k (R_i^T (t_j - t_i) - t_k)|^2``
    with ``L_k^T L_k`` the edge's translation information block.
 
-Both steps batch the per-edge numbers with numpy; the sparse solve is GTSAM's.
+Both steps batch the per-edge numbers with numpy and share one factor graph
+(a JacobianFactor per edge, built once, its numbers rewritten in place); the
+sparse solves are GTSAM's.
 
 Weak or very unequal information (an edge with information 1e-6 I among edges
 of 1e2 I) is valid but makes the systems badly scaled: GTSAM's Cholesky
@@ -42,6 +48,70 @@ from posegraph.lie.rotations import nearest_rotation
 __all__ = ["PULL", "rotation_weights", "chordal", "spanning_tree", "chordal_or_tree"]
 
 PULL = 1e-12  # weight of the pull towards the file's poses, relative to the largest weight (fallback only)
+
+
+class _EdgeSystem:
+    """Least squares ``sum_k |a_i[k] x_i + a_j[k] x_j - b[k]|^2`` over x (n, d), d rows per edge, on one
+    structure: a JacobianFactor per edge with a free end (both free: binary), built once with zeros;
+    ``fill`` writes a system's numbers into them in place (the known ends moved to the right-hand side)."""
+
+    def __init__(self, n: int, dim: int, free: np.ndarray, i: np.ndarray, j: np.ndarray) -> None:
+        self.dim, self.free, self.i, self.j = dim, free, i, j
+        self.variable = np.full(n, -1, dtype=np.int64)
+        self.variable[free] = np.arange(int(free.sum()))
+        vi, vj = self.variable[i], self.variable[j]
+        self.binary = np.flatnonzero((vi >= 0) & (vj >= 0) & (vi != vj))
+        self.only_i = np.flatnonzero((vi >= 0) & (vj < 0))
+        self.only_j = np.flatnonzero((vj >= 0) & (vi < 0))
+        unit = gtsam.noiseModel.Unit.Create(dim)
+        zeros_a, zeros_b = np.zeros((dim, dim)), np.zeros(dim)
+        self.graph = gtsam.GaussianFactorGraph()
+        self._factors, self._a, self._b = [], [], []
+        for ki, kj in zip(vi[self.binary].tolist(), vj[self.binary].tolist()):
+            self._add(gtsam.JacobianFactor(ki, zeros_a, kj, zeros_a, zeros_b, unit))
+        for key in np.concatenate([vi[self.only_i], vj[self.only_j]]).tolist():
+            self._add(gtsam.JacobianFactor(key, zeros_a, zeros_b, unit))
+        self.rows = np.concatenate([self.binary, self.only_i, self.only_j])  # the edge of each factor
+        self.ordering = gtsam.Ordering.ColamdGaussianFactorGraph(self.graph) if self._factors else None
+
+    def _add(self, f: gtsam.JacobianFactor) -> None:
+        self._factors.append(f)
+        self._a.append(f.getA())
+        self._b.append(f.getb())
+        self.graph.push_back(f)  # shares the factor, so the views stay its buffers
+
+    def fill(self, a_i: np.ndarray, a_j: np.ndarray, b: np.ndarray | None, known: np.ndarray) -> np.ndarray:
+        """Write the system (a_i, a_j: (m, d, d); b: (m, d) or None for zero) with the known ends (n, d) moved
+        to the right-hand side; returns that right-hand side (m, d)."""
+        rhs = np.zeros((len(self.i), self.dim)) if b is None else np.array(b, dtype=float)
+        fixed_i, fixed_j = ~self.free[self.i], ~self.free[self.j]
+        rhs[fixed_i] -= np.einsum("kab,kb->ka", a_i[fixed_i], known[self.i[fixed_i]])
+        rhs[fixed_j] -= np.einsum("kab,kb->ka", a_j[fixed_j], known[self.j[fixed_j]])
+        nb = self.binary.size
+        pair = np.concatenate([a_i[self.binary], a_j[self.binary]], axis=2)
+        single = np.concatenate([a_i[self.only_i], a_j[self.only_j]])
+        for view, a in zip(self._a[:nb], pair):
+            view[...] = a
+        for view, a in zip(self._a[nb:], single):
+            view[...] = a
+        for view, r in zip(self._b, rhs[self.rows]):
+            view[...] = r
+        return rhs
+
+    def gradient(self, a_i: np.ndarray, a_j: np.ndarray, rhs: np.ndarray) -> gtsam.VectorValues:
+        """A^T rhs over the free variables, as GTSAM VectorValues (rhs (m, d))."""
+        g = np.zeros((int(self.free.sum()), self.dim))
+        vi, vj = self.variable[self.i], self.variable[self.j]
+        sides = (
+            (np.concatenate([self.binary, self.only_i]), a_i, vi),
+            (np.concatenate([self.binary, self.only_j]), a_j, vj),
+        )
+        for rows, a, v in sides:
+            np.add.at(g, v[rows], np.einsum("kab,ka->kb", a[rows], rhs[rows]))
+        out = gtsam.VectorValues()
+        for key, value in enumerate(g):
+            out.insert(key, value)
+        return out
 
 
 def _solve_linear(
@@ -139,31 +209,92 @@ def chordal(graph: PoseGraph, anchors: np.ndarray | None = None, notes: list[str
         anchors = np.array(graph.fixed if graph.fixed else [0])
     free[anchors] = False
     i, j = graph.edge_i, graph.edge_j
-    eye_d = np.eye(d)
-    z_rot = graph.measured[:, :d, :d]
-    w = np.sqrt(rotation_weights(graph))[:, None, None]
-    # vec(R_i Z) = kron(1, Z^T) vec(R_i) for row-major vec
-    a_i = -w * np.einsum("ab,kcd->kadbc", eye_d, z_rot).reshape(-1, d * d, d * d)
-    a_j = w * np.broadcast_to(np.eye(d * d), a_i.shape)
-    known = graph.poses[:, :d, :d].reshape(n, d * d)
-    r = _solve_linear(
-        n, d * d, free, known, i, j, a_i, np.ascontiguousarray(a_j), np.zeros((len(i), d * d)), notes, "rotation"
-    )
-    if not np.isfinite(r).all():
+    system = _EdgeSystem(n, d, free, i, j)
+    rotations = _chordal_rotations(graph, system, notes)
+    if rotations is None:
         return np.full_like(graph.poses, np.nan)
-    rotations = nearest_rotation(r.reshape(n, d, d))
     rotations[~free] = graph.poses[~free, :d, :d]
-
     trans_info = graph.information[:, :d, :d]
     l = np.swapaxes(np.linalg.cholesky(trans_info), 1, 2)  # L^T L = Omega_tt
     lr = l @ np.swapaxes(rotations[i], 1, 2)  # L R_i^T
     z_t = np.einsum("kab,kb->ka", l, graph.measured[:, :d, d])
-    t = _solve_linear(n, d, free, graph.poses[:, :d, d].copy(), i, j, -lr, lr, z_t, notes, "translation")
+    known_t = graph.poses[:, :d, d].copy()
+    system.fill(-lr, lr, z_t, known_t)
+    t = _solve(system, known_t)
+    if t is None:  # badly scaled for Cholesky: the regularised QR path
+        t = _solve_linear(n, d, free, known_t, i, j, -lr, lr, z_t, notes, "translation")
     poses = np.zeros_like(graph.poses)
     poses[:, :d, :d] = rotations
     poses[:, :d, d] = t
     poses[:, d, d] = 1.0
     return poses
+
+
+def _solve(system: _EdgeSystem, known: np.ndarray) -> np.ndarray | None:
+    """The filled system's solution (n, d) (known where not free), or None when Cholesky finds it
+    indeterminate."""
+    x = known.copy()
+    if system.ordering is None:
+        return x
+    try:
+        x[system.free] = system.graph.optimize(system.ordering).vector().reshape(-1, system.dim)
+    except RuntimeError as exc:  # GTSAM's IndeterminantLinearSystemException
+        if "ndetermina" not in str(exc):
+            raise
+        return None
+    return x
+
+
+def _chordal_rotations(graph: PoseGraph, system: _EdgeSystem, notes: list[str] | None) -> np.ndarray | None:
+    """Step 1: the relaxed rotations projected onto SO(d) (n, d, d), the free ones; None if not finite.
+
+    One factorisation for the d rows (see the module notes); where Cholesky finds it indeterminate, the
+    d x d unknowns of every vertex are solved together by the regularised QR path instead."""
+    d, n = graph.dim, graph.num_vertices
+    i, j = graph.edge_i, graph.edge_j
+    z_rot = graph.measured[:, :d, :d]
+    w = np.sqrt(rotation_weights(graph))[:, None, None]
+    a_i = -w * np.swapaxes(z_rot, 1, 2)  # row a of R_j - R_i Z: r_j - Z^T r_i
+    a_j = np.ascontiguousarray(np.broadcast_to(w * np.eye(d), a_i.shape))
+    known = graph.poses[:, :d, :d]
+    r = known.copy()
+    system.fill(a_i, a_j, None, known[:, 0])
+    bayes_net = None
+    if system.ordering is not None:
+        try:
+            bayes_net = system.graph.eliminateSequential(system.ordering)
+        except RuntimeError as exc:
+            if "ndetermina" not in str(exc):
+                raise
+    if bayes_net is not None:
+        for a in range(d):
+            rhs = np.zeros((len(i), d))
+            fixed_i, fixed_j = ~system.free[i], ~system.free[j]
+            rhs[fixed_i] -= np.einsum("kab,kb->ka", a_i[fixed_i], known[i[fixed_i], a])
+            rhs[fixed_j] -= np.einsum("kab,kb->ka", a_j[fixed_j], known[j[fixed_j], a])
+            x = bayes_net.backSubstitute(bayes_net.backSubstituteTranspose(system.gradient(a_i, a_j, rhs)))
+            r[system.free, a] = x.vector().reshape(-1, d)
+    elif system.ordering is not None:
+        eye_d = np.eye(d)
+        big_i = -w * np.einsum("ab,kcd->kadbc", eye_d, z_rot).reshape(-1, d * d, d * d)
+        big_j = np.ascontiguousarray(w * np.broadcast_to(np.eye(d * d), big_i.shape))
+        flat = _solve_linear(
+            n,
+            d * d,
+            system.free,
+            known.reshape(n, d * d),
+            i,
+            j,
+            big_i,
+            big_j,
+            np.zeros((len(i), d * d)),
+            notes,
+            "rotation",
+        )
+        r = flat.reshape(n, d, d)
+    if not np.isfinite(r).all():
+        return None
+    return nearest_rotation(r)
 
 
 def spanning_tree(graph: PoseGraph, gauge: np.ndarray) -> np.ndarray:
