@@ -79,9 +79,9 @@ def test_graph_comparison_table_and_plot(tmp_path):
 
 def test_exact_jacobians_reach_the_optimum_and_approximations_do_not_do_better():
     g = make_graph("sphere", n_poses=100, seed=9).graph
-    used, results = compare_jacobians(g, "file", LMParams(relative_tol=1e-12, absolute_tol=1e-14))
-    costs = {name: r.final_cost for name, r in results}
-    assert used == "file"
+    comparison = compare_jacobians(g, "file", LMParams(relative_tol=1e-12, absolute_tol=1e-14))
+    costs = {v.name: v.result.final_cost for v in comparison.variants}
+    assert comparison.init == "file"
     assert costs["right chart"] == pytest.approx(costs["exact"], rel=1e-9)
     assert costs["J ~ 1"] >= costs["exact"] * (1 - 1e-12)
     assert costs["J ~ 1 + xi^/2"] >= costs["exact"] * (1 - 1e-12)

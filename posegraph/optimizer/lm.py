@@ -26,6 +26,12 @@ fixed poses are constant and count in the cost only, and fixed poses come back
 exactly as given.  ``chart="right"`` runs
 the same iterations in the right chart instead (``H_right = H_left Ad(T)``,
 ``T <- T exp(d^)``), for comparing conventions.
+
+``retraction`` applies the step in a chart of its own, for studying what a
+mismatch does (``posegraph.conventions.variants``): ``left`` ``exp(d^) T``,
+``right`` ``T exp(d^)``, and ``left-swapped`` / ``right-swapped`` the same with
+the step read in the other order (``exp((P d)^)``, ``P`` = ``lie.charts.SWAP``).
+The default (None) is the chart's own retraction, the only consistent choice.
 """
 
 from __future__ import annotations
@@ -41,19 +47,21 @@ import numpy as np
 
 from factors.base import FactorSet, Linearization
 from posegraph.lie import se3
+from posegraph.lie.charts import swap_tangent
 
 from .params import LMParams, converged
 from .result import Iteration, ProgressCallback, Result
 
 _UNIT6 = gtsam.noiseModel.Unit.Create(6)
 CHARTS = ("left", "right")
+RETRACTIONS = ("left", "right", "left-swapped", "right-swapped")
 ORDERINGS = {
     "colamd": "ColamdGaussianFactorGraph",
     "metis": "MetisGaussianFactorGraph",
     "natural": "NaturalGaussianFactorGraph",
 }
 
-__all__ = ["LevenbergMarquardt", "CHARTS", "ORDERINGS"]
+__all__ = ["LevenbergMarquardt", "CHARTS", "RETRACTIONS", "ORDERINGS"]
 
 
 @dataclass
@@ -167,6 +175,9 @@ class LevenbergMarquardt:
     ``retract``, ``cost`` and ``set_factors``.  Their poses are in the world
     frame; a step ``delta`` (n_free, 6) is in the solver's chart and working
     frame, to be handed back to ``retract`` or ``jacobian_times``.
+
+    ``chart`` (left, right) is the Jacobians' chart; ``retraction`` (``RETRACTIONS``,
+    default: the chart's own) how ``retract`` applies a step (see the module docstring).
     """
 
     def __init__(
@@ -176,10 +187,16 @@ class LevenbergMarquardt:
         fixed: Sequence[int] = (0,),
         params: LMParams = LMParams(),
         chart: str = "left",
+        retraction: str | None = None,
     ) -> None:
         if chart not in CHARTS:
             raise ValueError(f"unknown chart {chart!r}: expected one of {', '.join(CHARTS)}")
+        if retraction is not None and retraction not in RETRACTIONS:
+            raise ValueError(f"unknown retraction {retraction!r}: expected one of {', '.join(RETRACTIONS)}")
         self.chart = chart
+        self.retraction = retraction or chart
+        self._step_left = self.retraction.startswith("left")
+        self._step_swapped = self.retraction.endswith("-swapped")
         self.params = params
         self._given = np.array(poses, dtype=float)
         n = self._given.shape[0]
@@ -316,12 +333,13 @@ class LevenbergMarquardt:
         return old, old - new
 
     def _retract(self, poses: np.ndarray, delta: np.ndarray) -> np.ndarray:
-        """T <- exp(d^) T (left chart) or T exp(d^) (right chart) for every free pose."""
+        """T <- exp(d^) T (left) or T exp(d^) (right) for every free pose; d read as P d when swapped."""
         out = poses.copy()
-        if self.chart == "left":
-            out[self._free] = se3.exp(delta) @ poses[self._free]
+        step = se3.exp(swap_tangent(delta) if self._step_swapped else delta)
+        if self._step_left:
+            out[self._free] = step @ poses[self._free]
         else:
-            out[self._free] = poses[self._free] @ se3.exp(delta)
+            out[self._free] = poses[self._free] @ step
         return out
 
     # -- the loop ------------------------------------------------------------
