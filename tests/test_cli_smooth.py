@@ -130,3 +130,25 @@ def test_unwritable_outputs_and_bad_flags_are_refused_before_work(files, tmp_pat
     proc = cli(str(tmp_path / "missing.tum"))
     assert_one_line_error(proc, "missing.tum", "no such file")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_plot_mode_base_name_title_and_the_duplicates_help(files, tmp_path, monkeypatch):
+    import posegraph.plots.trajectory as plots
+
+    seen = {}
+
+    def fake(path, *args, title="", plane="auto", **kwargs):
+        seen.update(title=title, plane=plane)
+        real(path, *args, title=title, plane=plane, **kwargs)
+
+    real = plots.plot_smoothing
+    monkeypatch.setattr(plots, "plot_smoothing", fake)
+    plot = tmp_path / "p.png"
+    given = ["--sigma-trans", "0.01", "--sigma-rot", "1", "--max-iters", "3", "-q"]
+    proc = cli(str(files / "in.tum"), "--gt", str(files / "gt.tum"), "--plot", str(plot), "--plot-mode", "xz", *given)
+    assert proc.returncode == 0, proc.stderr
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert seen == {"title": "in.tum (align none)", "plane": "xz"}  # the base name, not the path given
+    assert_one_line_error(cli(str(files / "in.tum"), "--plot-mode", "xz"), "--plot-mode needs --plot")
+    text = " ".join(cli("--help").stdout.split())
+    assert "poses sharing a timestamp, in the input and in --gt alike" in text

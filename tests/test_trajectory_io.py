@@ -93,17 +93,22 @@ def test_tum_read_write_keeps_every_line_byte_for_byte():
     traj = parse(TUM_TEXT, "tum")
     assert len(traj) == 3 and traj.lines.tolist() == [4, 5, 8]
     assert format_trajectory(traj) == TUM_TEXT  # blank lines, tabs, trailing blanks, "-0.1770": as read
-    # one pose changed: only its line is re-printed (full precision, its time as repr); every other line as read
+    # one pose moved: only its line is re-printed, single-spaced, the moved number as repr and every other
+    # number (its time, y, z, the unchanged rotation's quaternion) as read; every other line as read
     poses = traj.poses.copy()
     poses[1, :3, 3] += [0.5, 0.0, 0.0]
     out = format_trajectory(traj.with_poses(poses)).splitlines(keepends=True)
     before = TUM_TEXT.splitlines(keepends=True)
     assert [k for k in range(len(before)) if out[k] != before[k]] == [4]
-    assert out[4].startswith("1305031102.211214 1.7323 -0.012 1.693 0.790780") and out[4].endswith("\n")
-    assert float(out[4].split()[-1]) < 0  # the quaternion on the side of the one read (q and -q: one rotation)
+    assert out[4] == "1305031102.211214 1.7323 -0.0120 1.6930 0.7908 0.4392 -0.1772 -0.3878\n"
     again = parse("".join(out), "tum")
     np.testing.assert_array_equal(again.poses[[0, 2]], traj.poses[[0, 2]])
-    np.testing.assert_allclose(again.poses[1], poses[1], atol=1e-15)
+    np.testing.assert_array_equal(again.poses[1], poses[1])
+    # a turned pose: its quaternion made from the matrix, on the side of the one read (q and -q: one rotation)
+    poses[1] = poses[1] @ se3.exp(np.array([0, 0, 0, 0, 0, 0.25]))
+    line = format_trajectory(traj.with_poses(poses)).splitlines()[4]
+    assert line.startswith("1305031102.211214 1.7323 -0.0120 1.6930 ") and float(line.split()[-1]) < 0
+    np.testing.assert_allclose(parse(line + "\n", "tum").poses[0], poses[1], atol=1e-15)
 
 
 @pytest.mark.parametrize(
@@ -137,13 +142,13 @@ def test_a_line_that_no_longer_reads_as_the_trajectory_is_re_printed():
     np.testing.assert_array_equal(parse(format_trajectory(later), "tum").timestamps, traj.timestamps + 1.0)
     rows = [line for line in format_trajectory(later).splitlines() if line[:1].isdigit()]
     assert (
-        rows[0] == f"{float(traj.timestamps[0]) + 1.0!r} 1.2334 -0.0113 1.6941 0.7907 0.4393 -0.177 -0.3879"
-    )  # numbers read
+        rows[0] == f"{float(traj.timestamps[0]) + 1.0!r} 1.2334 -0.0113 1.6941 0.7907 0.4393 -0.1770 -0.3879"
+    )  # the new time; the numbers as read, their text included
     text = "#t,x,y,z,qw,qx,qy,qz,v\n1403636579758555392,1,2,3,1,0,0,0,0.50\n1403636579763555584,1,2,3,1,0,0,0,0.25\n"
     eu = parse(text, "euroc")
     assert format_trajectory(eu) == text
     moved = replace(eu, columns=eu.columns * 2)
-    assert format_trajectory(moved).splitlines()[1] == "1403636579758555392,1.0,2.0,3.0,1.0,0.0,0.0,0.0,1.0"
+    assert format_trajectory(moved).splitlines()[1] == "1403636579758555392,1,2,3,1,0,0,0,1.0"
     shifted = replace(eu, stamps_ns=eu.stamps_ns + 1)
     assert format_trajectory(shifted).splitlines()[2].startswith("1403636579763555585,")
 
@@ -165,11 +170,27 @@ def test_euroc_keeps_nanoseconds_header_and_extra_columns():
     again = parse(out, "euroc")
     np.testing.assert_array_equal(again.poses, traj.poses)
     np.testing.assert_array_equal(again.columns, traj.columns)
-    # smoothed (changed) poses are written from the poses, the extra columns carried over
+    # changed (smoothed) poses: written from the poses; the columns, read with the old poses, dropped with
+    # a warning rather than written stale; the header names the 8 columns left
     moved = traj.with_poses(se3.exp(np.array([0.1, 0, 0, 0, 0, 0.01])) @ traj.poses)
-    back = parse(format_trajectory(moved), "euroc")
+    with pytest.warns(InputWarning, match=r"EuRoC's 3 columns .* poses that have changed \(2 of 2\): dropped"):
+        text = format_trajectory(moved)
+    assert text.splitlines()[0] == header.rsplit(",v_x", 1)[0]
+    back = parse(text, "euroc")
+    assert back.columns is None
     np.testing.assert_allclose(back.poses, moved.poses, atol=1e-15)
     np.testing.assert_array_equal(back.stamps_ns, traj.stamps_ns)
+    # one pose moved: the other keeps its line's first 8 fields as written
+    poses = traj.poses.copy()
+    poses[1, 0, 3] += 1.0
+    with pytest.warns(InputWarning, match=r"\(1 of 2\)"):
+        lines = format_trajectory(traj.with_poses(poses)).splitlines()
+    assert lines[1] == rows[0].rsplit(",", 3)[0]
+    # columns the caller set for the moved poses are theirs: written
+    fresh = replace(moved, columns=traj.columns + 1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        np.testing.assert_array_equal(parse(format_trajectory(fresh), "euroc").columns, traj.columns + 1.0)
 
 
 def test_kitti_with_and_without_timestamps_file(tmp_path):
@@ -198,7 +219,7 @@ def test_kitti_rotations_off_orthonormal_are_projected_and_reflections_refused()
     np.testing.assert_allclose(c.T @ c, np.eye(3), atol=1e-14)
     assert format_trajectory(traj).splitlines()[1] == "1.002 0 0 1 0 1 0 2 0 0 1 3"  # the line as read
     moved = traj.with_poses(traj.poses @ se3.exp(np.array([0.0, 0, 1, 0, 0, 0])))
-    assert format_trajectory(moved).splitlines()[0] == "1.0 0.0 0.0 1.0 0.0 1.0 0.0 2.0 0.0 0.0 1.0 4.0"
+    assert format_trajectory(moved).splitlines()[0] == "1 0 0 1 0 1 0 2 0 0 1 4.0"  # the moved number alone anew
     with pytest.raises(InputError, match=r":2: the 3x3 block is not a rotation: a reflection"):
         parse(good + "-1 0 0 1 0 1 0 2 0 0 1 3\n", "kitti", side([0, 1]))
     with pytest.raises(InputError, match=r":1: .*far from orthonormal"):
@@ -222,8 +243,23 @@ def test_g2o_trajectory_keeps_edges_and_other_lines():
     again = parse(format_trajectory(moved), "g2o", side([0.0, 0.5, 1.0]))
     np.testing.assert_allclose(again.poses, moved.poses, atol=1e-15)
     assert again.graph.num_edges == 1
-    with pytest.raises(InputError, match="2D graph"):
-        parse("VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\n", "g2o")
+
+
+def test_a_2d_g2o_trajectory_is_planar_se3_and_writes_back_as_read():
+    text = "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1.5 -2 0.5\nEDGE_SE2 0 1 1.5 -2 0.5 1 0 0 1 0 1\n"
+    traj = parse(text, "g2o", side([0.0, 1.0]))
+    assert traj.poses.shape == (2, 4, 4) and traj.graph.dim == 2
+    c, s = np.cos(0.5), np.sin(0.5)
+    np.testing.assert_array_equal(traj.poses[1], [[c, -s, 0, 1.5], [s, c, 0, -2], [0, 0, 1, 0], [0, 0, 0, 1]])
+    assert format_trajectory(traj) == text
+    moved = traj.with_poses(traj.poses @ se3.exp(np.array([0.25, 0, 0, 0, 0, 0.125])))
+    again = parse(format_trajectory(moved), "g2o", side([0.0, 1.0]))
+    np.testing.assert_allclose(again.poses, moved.poses, atol=1e-15)
+    tilted = traj.with_poses(traj.poses @ se3.exp(np.array([0, 0, 0.5, 0.1, 0, 0])))
+    with pytest.warns(InputWarning, match="2 poses are not in the plane .* x, y and yaw"):
+        flat = parse(format_trajectory(tilted), "g2o", side([0.0, 1.0]))
+    np.testing.assert_allclose(flat.poses[:, :2, 3], tilted.poses[:, :2, 3], atol=1e-15)
+    assert (flat.poses[:, 2, 3] == 0).all()
 
 
 def test_cross_format_conversion_keeps_times():
@@ -235,7 +271,7 @@ def test_cross_format_conversion_keeps_times():
     back = parse(format_trajectory(eu, "tum"), "tum")
     np.testing.assert_array_equal(back.timestamps, t)
     np.testing.assert_allclose(back.poses, traj.poses, atol=1e-14)
-    assert format_timestamps(eu).splitlines()[0] == "1403636579.758555000"
+    assert format_timestamps(eu).splitlines()[0] == "1403636579.758555"  # exact decimals of the nanoseconds
 
 
 def test_gzip_crlf_tabs_bom(tmp_path):
@@ -385,7 +421,8 @@ def test_duplicate_timestamps_refused_merged_or_dropped():
         dropped = parse_trajectory(text, "tum", duplicates="drop-later")
     assert len(dropped) == 3 and dropped.poses[1, 0, 3] == 0.0 and dropped.lines.tolist() == [1, 2, 4]
     assert format_trajectory(dropped) == "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n2 3 0 0 0 0 0 1\n"  # kept lines as read
-    assert format_trajectory(merged).splitlines()[1] == "1.0 1.0 0.0 0.0 0.0 0.0 0.0 1.0"  # a made pose: re-printed
+    # a made pose: re-printed, the numbers of its first line that it shares as read
+    assert format_trajectory(merged).splitlines()[1] == "1 1.0 0 0 0 0 0 1"
     ns = "1,0,0,0,1,0,0,0\n1,1,0,0,1,0,0,0\n"
     with pytest.raises(InputError, match=r":2: duplicate timestamp 1 ns"):
         parse_trajectory(ns, "euroc")

@@ -249,18 +249,34 @@ def test_mutated_trajectory_files_are_refused_clearly_or_read_losslessly(workdir
         _one_pose_changed(traj, workdir / ("moved_" + fname), out_side if side_bytes is not None else None)
 
 
+def _first_fields(line: str) -> str:
+    """A CSV line cut to its first 8 fields, its line end kept."""
+    body = line.rstrip("\r\n")
+    return ",".join(body.split(",")[:8]) + line[len(body) :]
+
+
 def _one_pose_changed(traj: Trajectory, path: Path, side: Path | None) -> None:
-    """Move one pose: its line alone is re-printed, every other line stays byte for byte."""
+    """Move one pose: its line alone is re-printed, every other line stays byte for byte (EuRoC's columns,
+    read with the pose moved, are dropped with a warning: every other pose line keeps its first 8 fields)."""
     k = len(traj) // 2
     poses = traj.poses.copy()
     poses[k, 0, 3] += 0.125
-    write_trajectory(traj.with_poses(poses), path)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", InputWarning)
+        write_trajectory(traj.with_poses(poses), path)
+    stale = [w for w in caught if "columns after the quaternion" in str(w.message)]
+    assert len(stale) == (traj.columns is not None), [str(w.message) for w in caught]
     moved = _read(path, side)
+    assert moved.columns is None
     np.testing.assert_array_equal(np.delete(moved.poses, k, axis=0), np.delete(traj.poses, k, axis=0))
     np.testing.assert_allclose(moved.poses[k], poses[k], rtol=0, atol=1e-12 * (1 + np.abs(poses[k]).max()))
     before, after = traj.text_lines, moved.text_lines
     assert before.bom == after.bom and before.num_lines == after.num_lines
     changed = int(traj.lines[k]) - 1
     others = [j for j in range(before.num_lines) if j != changed]
-    assert after.lines(others) == before.lines(others)
+    expected = before.lines(others)
+    if traj.columns is not None:
+        poses_at = set((traj.lines - 1).tolist())
+        expected = [_first_fields(line) if j in poses_at else line for j, line in zip(others, expected)]
+    assert after.lines(others) == expected
     assert after.end(changed) == before.end(changed)  # the re-printed line keeps its line end

@@ -8,7 +8,16 @@ import sys
 from collections.abc import Sequence
 
 from .. import __version__
-from . import conventions_cmd, datasets_cmd, identities_cmd, info_cmd, optimize_cmd, smooth_cmd
+from . import (
+    conventions_cmd,
+    convert_cmd,
+    datasets_cmd,
+    evaluate_cmd,
+    identities_cmd,
+    info_cmd,
+    optimize_cmd,
+    smooth_cmd,
+)
 from .common import EXIT_USAGE, add_quiet, run_command
 
 __all__ = ["COMMANDS", "build_parser", "run"]
@@ -20,6 +29,8 @@ COMMANDS = {
     "identities": identities_cmd,
     "conventions": conventions_cmd,
     "smooth": smooth_cmd,
+    "evaluate": evaluate_cmd,
+    "convert": convert_cmd,
 }
 
 

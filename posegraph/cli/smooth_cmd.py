@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 
 from . import signals
@@ -19,6 +20,19 @@ from .common import (
     say,
     show_outputs,
     usage_errors,
+)
+from .trajectory_args import (
+    add_comparison,
+    add_duplicates,
+    add_ground_truth,
+    add_plot_mode,
+    add_rate,
+    check_metric_settings,
+    check_overlap,
+    check_plot_mode,
+    describe,
+    evaluate_against,
+    read,
 )
 
 __all__ = ["HELP", "DESCRIPTION", "OPTION_FLAGS", "SETTINGS", "add_arguments", "run"]
@@ -38,14 +52,13 @@ OPTION_FLAGS = flag_names(
 # the flags a report records
 SETTINGS = (
     "format out_format timestamps rate keyframe_dt keyframe_every relative sigma_trans sigma_rot smoothness max_gap "
-    "duplicates resample_dt max_iters gt gt_format align t_max_diff rpe_delta"
+    "duplicates resample_dt max_iters gt gt_format align t_max_diff rpe_delta plot_mode"
 ).split()
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The flags; the formats, duplicate policies and alignments are the library's."""
-    from ..io.trajectory import DUPLICATES, FORMATS
-    from ..trajectory.metrics import ALIGNMENTS
+    from ..io.trajectory import FORMATS
 
     p.add_argument(
         "input",
@@ -65,13 +78,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="FILE",
         help="also write the output's times there (for KITTI or g2o output; needed with --resample-dt)",
     )
-    p.add_argument(
-        "--rate",
-        type=float,
-        default=10.0,
-        metavar="HZ",
-        help="for KITTI or g2o without a timestamps file: pose i is at i / HZ seconds (default 10)",
-    )
+    add_rate(p)
     kf = p.add_mutually_exclusive_group()
     kf.add_argument("--keyframe-dt", type=float, metavar="S", help="keyframes every S seconds")
     kf.add_argument(
@@ -114,41 +121,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="longest gap in time bridged by the motion model; longer ones split the trajectory into "
         "pieces smoothed separately (default: the larger of 1 s and 20 sampling intervals)",
     )
-    p.add_argument(
-        "--duplicates",
-        choices=DUPLICATES,
-        default=DUPLICATES[0],
-        help="poses sharing a timestamp: refuse (default, naming the lines), average them, or keep the first",
-    )
+    add_duplicates(p, "in the input and in --gt alike")
     p.add_argument(
         "--resample-dt", type=float, metavar="S", help="write the output every S seconds instead of at the input times"
     )
     p.add_argument("--max-iters", type=int, default=50, metavar="N", help="iteration limit per piece (default 50)")
-    p.add_argument("--gt", metavar="FILE", help="ground truth: APE and RPE of input and output against it")
-    p.add_argument("--gt-format", choices=FORMATS, help="the ground truth's format (default: detected)")
-    p.add_argument("--gt-timestamps", metavar="FILE", help="times of a KITTI or g2o ground truth")
-    p.add_argument(
-        "--align",
-        choices=ALIGNMENTS,
-        default=ALIGNMENTS[0],
-        help="align each trajectory to the truth before comparing: none (default), se3 (rigid, "
-        "gtsam.Pose3.Align), sim3 (with scale, gtsam.Similarity3.Align)",
-    )
-    p.add_argument(
-        "--t-max-diff",
-        type=float,
-        default=0.01,
-        metavar="S",
-        help="largest time difference of a matched pose pair (default 0.01 s)",
-    )
-    p.add_argument(
-        "--rpe-delta",
-        type=float,
-        default=1.0,
-        metavar="S",
-        help="time between the two poses of an RPE pair (default 1 s)",
-    )
-    p.add_argument("--plot", metavar="FILE.png", help="input, output and truth (top and 3D views), error over time")
+    add_ground_truth(p, "ground truth: APE and RPE of input and output against it")
+    add_comparison(p, "time between the two poses of an RPE pair, seconds (default 1)")
+    p.add_argument("--plot", metavar="FILE.png", help="input, output and truth (plane and 3D views), error over time")
+    add_plot_mode(p, " (else the input)")
     p.add_argument("--report", metavar="FILE.json", help="the numbers and the settings used, as JSON")
     add_force(p)
 
@@ -165,10 +146,8 @@ def _check_flags(args: argparse.Namespace) -> None:
                 raise UsageError(f"{flag} needs --gt FILE")
     if args.output is None and args.out_timestamps:
         raise UsageError("--out-timestamps needs --output")
-    from ..trajectory.metrics import check_settings
-
-    with usage_errors(flag_names("align", "t_max_diff", "rpe_delta")):
-        check_settings(args.align, args.t_max_diff, args.rpe_delta)
+    check_plot_mode(args)
+    check_metric_settings(args)
 
 
 def _options(args: argparse.Namespace):
@@ -189,14 +168,6 @@ def _options(args: argparse.Namespace):
         )
 
 
-def _read(args: argparse.Namespace, path: str, fmt: str | None, timestamps: str | None):
-    """A trajectory as the flags say (--rate, --duplicates)."""
-    from ..io.trajectory import read_trajectory
-
-    with usage_errors({"rate": "--rate", "duplicates": "--duplicates"}):
-        return read_trajectory(path, fmt, timestamps=timestamps, rate=args.rate, duplicates=args.duplicates)
-
-
 def run(args: argparse.Namespace) -> int:
     """Check flags and files, read, smooth, evaluate; write all outputs (or none, if it failed), summarise."""
     from ..smoothing import smooth
@@ -206,15 +177,13 @@ def run(args: argparse.Namespace) -> int:
     check_files(args, [(flag, path, path) for flag, path in inputs], _outputs(args))
     _check_flags(args)
     options = _options(args)
-    traj = _read(args, args.input, args.format, args.timestamps)
+    traj = read(args, args.input, args.format, args.timestamps)
     out_format = args.out_format or traj.format
     _check_output_times(args, traj, out_format)
-    gt = _read(args, args.gt, args.gt_format, args.gt_timestamps) if args.gt else None
+    gt = read(args, args.gt, args.gt_format, args.gt_timestamps) if args.gt else None
     if gt is not None:
-        _check_overlap(args, traj, gt)
-    duration = float(traj.timestamps[-1] - traj.timestamps[0])
-    rate = (len(traj) - 1) / duration if duration > 0 else float("nan")
-    say(args, f"{traj.source}: {traj.format}, {len(traj)} poses over {duration:.6g} s ({rate:.4g} Hz)")
+        check_overlap(args, traj, gt)
+    say(args, f"{traj.source}: {describe(traj)}")
 
     def progress(piece: int, pieces: int, it) -> None:
         signals.checkpoint()
@@ -260,26 +229,6 @@ def _failure(result) -> str:
         return "the optimisation failed (a piece did not leave its start, or an output pose is not finite)"
     which = f"piece {bad[0]}" if len(bad) == 1 else f"pieces {', '.join(map(str, bad))}"
     return f"the optimisation failed ({which} of {len(result.pieces)}: the cost did not go down)"
-
-
-def _check_overlap(args: argparse.Namespace, traj, gt) -> None:
-    """Refuse, before smoothing, a ground truth with too few poses at the input's times (--t-max-diff)."""
-    from ..errors import InputError
-    from ..trajectory.metrics import associate
-
-    need = 2 if args.align == "none" else 3
-    matched = associate(traj.timestamps, gt.timestamps, args.t_max_diff)[0].size
-    if matched >= need:
-        return
-    what = "no pose" if matched == 0 else f"only {matched} pose{'s' if matched > 1 else ''}"
-    needs = f"; the comparison needs {need}" + (f" (--align {args.align})" if need == 3 else "") if matched else ""
-    raise InputError(
-        args.gt,
-        None,
-        f"{what} within --t-max-diff {args.t_max_diff:g} s of the input's times (ground truth "
-        f"{gt.timestamps[0]:.15g} .. {gt.timestamps[-1]:.15g} s, input {traj.timestamps[0]:.15g} .. "
-        f"{traj.timestamps[-1]:.15g} s){needs}; different time bases? raise --t-max-diff",
-    )
 
 
 def _check_output_times(args: argparse.Namespace, traj, out_format: str) -> None:
@@ -362,10 +311,12 @@ def _write(args: argparse.Namespace, traj, result, out_format: str, metrics: dic
 
 
 def _plot(args: argparse.Namespace, path: str, traj, out, metrics: dict | None, gt) -> None:
+    """The plot: titled by the input's base name, in the --plot-mode plane."""
     from ..plots.trajectory import plot_smoothing
 
+    name, plane = os.path.basename(traj.source), args.plot_mode or "auto"
     if metrics is None:
-        plot_smoothing(path, (traj.timestamps, traj.poses), (out.timestamps, out.poses), title=traj.source)
+        plot_smoothing(path, (traj.timestamps, traj.poses), (out.timestamps, out.poses), title=name, plane=plane)
         return
     plot_smoothing(
         path,
@@ -373,7 +324,8 @@ def _plot(args: argparse.Namespace, path: str, traj, out, metrics: dict | None, 
         (metrics["smoothed"].times, metrics["smoothed"].aligned),
         _matched_truth(out, gt, args.t_max_diff),
         metrics,
-        title=f"{traj.source} (align {args.align})",
+        title=f"{name} (align {args.align})",
+        plane=plane,
     )
 
 
@@ -430,13 +382,7 @@ def _summary(traj, result, metrics: dict | None) -> None:
 
 def _evaluate(args: argparse.Namespace, traj, out, gt) -> dict:
     """APE and RPE of the input and the output against the truth."""
-    from ..trajectory.metrics import evaluate
-
-    metrics = {}
-    for label, tr in (("input", traj), ("smoothed", out)):
-        with usage_errors(f"--gt {args.gt}: {label}"):
-            metrics[label] = evaluate(tr, gt, align=args.align, t_max_diff=args.t_max_diff, rpe_delta=args.rpe_delta)
-    return metrics
+    return {label: evaluate_against(args, tr, gt, label) for label, tr in (("input", traj), ("smoothed", out))}
 
 
 def _matched_truth(out, gt, t_max_diff: float):

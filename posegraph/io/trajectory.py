@@ -9,41 +9,22 @@ tum      ``t tx ty tz qx qy qz qw`` (blank separated)                 seconds, f
 kitti    ``r11 r12 r13 tx r21 r22 r23 ty r31 r32 r33 tz`` (3x4 rows)  a side file (one number a
                                                                      line, seconds), or the index
 euroc    ``t_ns, px, py, pz, qw, qx, qy, qz[, more columns]``         integer nanoseconds
-g2o      ``VERTEX_SE3:QUAT id x y z qx qy qz qw`` (read with          a side file, or the index
-         posegraph.io.g2o; edges and other lines kept)
+g2o      ``VERTEX_SE3:QUAT id x y z qx qy qz qw``, ``VERTEX3``, or     a side file, or the index
+         2D ``VERTEX_SE2 id x y theta`` (read with posegraph.io.g2o;
+         edges and other lines kept)
 =======  ==========================================================  ===========================
 
 Without a side file, KITTI and g2o poses get the times ``i / rate`` (``rate``
-10 Hz by default, KITTI's), and ``Trajectory.timed`` is False.
+10 Hz by default, KITTI's), and ``Trajectory.timed`` is False.  The poses of a
+2D g2o file are SE(3) in the plane: ``z = 0``, the rotation about z by theta
+(``Trajectory.graph`` keeps the 2D graph, which a g2o writer gets them back into).
 
-What is written back (TUM, KITTI, EuRoC; a g2o file is written by
-``posegraph.io.g2o.format_g2o``, which keeps its own lines):
-
-- Written in the format read, every line the reader did not take as a pose
-  (comments, the EuRoC header, blank and blank-looking lines) is written
-  byte for byte in its place, its line end included; so is every pose line
-  that still reads as the trajectory's time, pose and EuRoC columns (a pose
-  not changed).  A changed pose's line is written in the format's canonical
-  form, ``repr`` of every float (full precision), blank- or comma-separated,
-  the times of TUM as ``repr`` of the seconds (from nanoseconds: exact
-  decimals), of EuRoC as integers; it keeps the line end of the line it
-  replaces.  So read -> write gives the very bytes read when nothing changed
-  (LF, CRLF, CR or mixed line ends, a byte-order mark, a last line without a
-  line end), and read -> write -> read the very same arrays always.
-- Poses dropped or merged (``duplicates``) lose their lines, with a warning.
-- Written in another format, the kept lines are not (they belong to their
-  format); the file gets that format's header (EuRoC's column names) or none,
-  the numbers of the unchanged poses as read where the formats share them
-  (TUM and EuRoC: the position and quaternion), and the line end of the
-  input's first line on every line (LF for a trajectory made in memory).
-- A trajectory at new times (``Trajectory.resampled``) keeps the comment
-  lines, first, and the line end and byte-order mark of the text read.
-- An EuRoC file not read from one (converted, or made in memory) gets the
-  column names as its first line, unless it has a comment line.
-
-EuRoC columns after the quaternion (velocity, biases) are kept as numbers
-and written back unchanged.  CRLF and CR line ends, tabs, a UTF-8 byte-order
-mark and gzip are read.
+This module reads; ``posegraph.io.trajectory_write`` writes (its functions are
+re-exported here): every line the writer does not change is written back byte for
+byte, and a changed or converted line keeps every number's text that still reads
+as the trajectory holds it; see its notes.  EuRoC columns after the quaternion
+(velocity, biases) are kept as numbers.  CRLF and CR line ends, tabs, a UTF-8
+byte-order mark and gzip are read.
 
 Every malformed line raises :class:`posegraph.errors.InputError` naming the
 file, the line and the reason: a wrong field count, a field that is not a
@@ -63,26 +44,33 @@ without ``#``; a time in seconds in an EuRoC file).
 
 Numbers are parsed in bulk (``numpy.loadtxt`` per file); the line at fault is
 looked for only on the error path.  EuRoC times stay int64 nanoseconds
-throughout.  Writes are atomic.
+throughout.
 """
 
 from __future__ import annotations
 
-import gzip
 import math
-import os
 import re
 import warnings
 from dataclasses import replace
-from decimal import Decimal
+from typing import NamedTuple
 
 import numpy as np
 
 from ..errors import InputError, InputWarning, warn
 from ..lie import rotations as rot
 from ..trajectory.model import SourceLines, Trajectory
-from .atomic import write_bytes
+from .formats import FORMATS, TIMED_FORMATS, format_from_name
+from .pose_fields import int64s, matrix_rotations, quaternion_rotations
 from .text import Source, line_starts, load_text, split_lines
+from .trajectory_write import (
+    EUROC_HEADER,
+    encode_text,
+    encode_trajectory,
+    format_timestamps,
+    format_trajectory,
+    write_trajectory,
+)
 
 __all__ = [
     "Trajectory",
@@ -92,41 +80,49 @@ __all__ = [
     "read_trajectory",
     "parse_trajectory",
     "read_timestamps",
+    "Times",
     "detect_format",
     "format_trajectory",
     "encode_trajectory",
+    "encode_text",
     "write_trajectory",
     "format_timestamps",
+    "EUROC_HEADER",
     "QUAT_WARN",
     "QUAT_MAX",
     "ROT_WARN",
     "ROT_MAX",
 ]
 
-FORMATS = ("tum", "kitti", "euroc", "g2o")
-TIMED_FORMATS = ("tum", "euroc")  # formats whose lines carry their times (the others: a side file, or i / rate)
 QUAT_WARN = 1e-3  # |norm - 1| past this: normalised with a warning (files with 4-6 digits stay silent)
 QUAT_MAX = 0.1  # beyond this: refused (not a rotation; columns in the wrong order?)
 ROT_WARN = 1e-3  # |C^T C - 1| (max entry) past this: projected onto SO(3) with a warning
 ROT_MAX = 0.1  # beyond this, or det(C) < 0: refused
-_EXACT = 1e-12  # rotations closer than this to orthonormal are taken as read
 DUPLICATES = ("error", "merge", "drop-later")  # what read_trajectory does with poses sharing a timestamp
 _FIELDS = {"tum": 8, "kitti": 12}
 _EUROC_MIN = 8
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?|nan|inf|infinity)\Z", re.I | re.A)
 _INTEGER = re.compile(r"[+-]?\d+\Z", re.A)
-_BLANKS = str.maketrans("\t\r\v\f", "    ")  # what split_lines turns into blanks for parsing
-EUROC_HEADER = "#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z []"
 
 
 # ------------------------------------------------------------------ reading ---
+
+
+class Times(NamedTuple):
+    """A timestamps file as read: ``source`` (its label), ``seconds`` (n,), the 1-based ``lines`` (n,) they
+    are on, and their ``texts`` (n,) as written (for a writer that keeps them digit for digit)."""
+
+    source: str
+    seconds: np.ndarray
+    lines: np.ndarray
+    texts: tuple[str, ...] = ()
 
 
 def read_trajectory(
     source: Source,
     format: str | None = None,
     *,
-    timestamps: Source | None = None,
+    timestamps: Source | Times | None = None,
     rate: float = 10.0,
     duplicates: str = "error",
     name: str | None = None,
@@ -134,8 +130,8 @@ def read_trajectory(
     """Read a trajectory file (a path, or its content as bytes or as a str with a newline).
 
     ``format``: one of FORMATS, or None to detect it (``detect_format``).
-    ``timestamps``: a side file of times in seconds, one a line, for KITTI and g2o.
-    ``rate``: Hz, for times from the index when a KITTI or g2o file has no side file.
+    ``timestamps``: a side file of times in seconds, one a line, for KITTI and g2o (or it as read_timestamps
+    read it).  ``rate``: Hz, for times from the index when a KITTI or g2o file has no side file.
     ``duplicates``: what to do with poses sharing a timestamp ('error', 'merge', 'drop-later').
     Raises InputError (one line: path, line, reason) for anything it cannot read, ValueError (the
     parameter's name first) for a bad parameter.
@@ -154,31 +150,25 @@ def read_trajectory(
             raise InputError(
                 label, None, f"a {fmt.upper()} file carries its own timestamps; a timestamps file is for KITTI and g2o"
             )
-        times = read_timestamps(timestamps)
+        times = timestamps if isinstance(timestamps, Times) else read_timestamps(timestamps)
     return parse_trajectory(text, fmt, name=label, times=times, rate=rate, duplicates=duplicates)
 
 
-def read_timestamps(source: Source, name: str | None = None) -> tuple[str, np.ndarray, np.ndarray]:
-    """A side file of times: (label, seconds (n,), 1-based lines (n,)); one number a line, '#' comments."""
+def read_timestamps(source: Source, name: str | None = None) -> Times:
+    """A side file of times, one number (seconds) a line, '#' comments (see Times)."""
     text, label = load_text(source, name, "trajectory file")
     _, plines = split_lines(text)
     keep = [k for k, s in enumerate(plines) if s.strip() and not s.lstrip().startswith("#")]
     values = _parse_numbers(label, plines, keep, 1, "a time")
-    return label, values[:, 0], np.asarray(keep, dtype=np.intp) + 1
+    return Times(label, values[:, 0], np.asarray(keep, dtype=np.intp) + 1, tuple(plines[k].strip() for k in keep))
 
 
 def detect_format(name: str, text: str) -> str:
-    """The format of a file from its extension and its first data line (see the module notes)."""
-    low = str(name).lower()
-    if low.endswith(".gz"):
-        low = low[:-3]
-    if low.endswith(".g2o"):
-        return "g2o"
-    if low.endswith(".csv"):
-        return "euroc"
-    for ext in ("tum", "kitti", "euroc"):
-        if low.endswith("." + ext):
-            return ext
+    """The format of a file from its extension (``format_from_name``) and its first data line (see the
+    module notes)."""
+    by_name = format_from_name(name)
+    if by_name:
+        return by_name
     _, plines = split_lines(text)
     for k, s in enumerate(plines):
         s = s.strip()
@@ -208,11 +198,12 @@ def parse_trajectory(
     format: str,
     *,
     name: str = "<string>",
-    times: tuple[str, np.ndarray, np.ndarray] | None = None,
+    times: Times | tuple[str, np.ndarray, np.ndarray] | None = None,
     rate: float = 10.0,
     duplicates: str = "error",
 ) -> Trajectory:
-    """Parse trajectory text in a known format (see read_trajectory); ``times`` from read_timestamps."""
+    """Parse trajectory text in a known format (see read_trajectory); ``times`` from read_timestamps
+    (or its first three fields: label, seconds, lines)."""
     if "\x00" in text:
         raise InputError(name, text.count("\n", 0, text.index("\x00")) + 1, "NUL byte: binary data, not a trajectory")
     if format == "g2o":
@@ -270,7 +261,7 @@ def _parse_euroc(name, plines, data, extra, times, rate) -> Trajectory:
 def _parse_ns(name: str, rows: list[str], data: list[int]) -> np.ndarray:
     """EuRoC times as exact int64 nanoseconds: integers as written (digits, an optional sign), nothing else."""
     firsts = [r.split(",", 1)[0] for r in rows]
-    ns = _int64s(firsts)
+    ns = int64s(firsts)
     if ns is not None:
         return ns
     for k, tok in zip(data, firsts):
@@ -286,17 +277,6 @@ def _parse_ns(name: str, rows: list[str], data: list[int]) -> np.ndarray:
         if not -(2**63) <= int(tok) < 2**63:
             raise InputError(name, k + 1, f"EuRoC timestamp {_cut(tok)} ns is out of the int64 range")
     raise InputError(name, data[0] + 1, "EuRoC timestamps: cannot read them as integers")  # not reached
-
-
-def _int64s(tokens: list[str]) -> np.ndarray | None:
-    """The tokens as int64 in one loadtxt call (digits and a sign only), or None if one is not."""
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            ns = np.loadtxt(tokens, dtype=np.int64, comments=None, ndmin=1)
-    except (ValueError, OverflowError):
-        return None
-    return ns if ns.shape == (len(tokens),) else None
 
 
 def _parse_kitti(name, plines, data, extra, times, rate) -> Trajectory:
@@ -322,8 +302,6 @@ def _parse_g2o(text, name, times, rate) -> Trajectory:
     for w in caught:
         if not (issubclass(w.category, InputWarning) and "disconnected" in str(w.message)):
             warnings.warn(w.message, w.category, stacklevel=4)
-    if graph.dim != 3:
-        raise InputError(name, None, "a 2D graph: trajectories are SE(3) (VERTEX_SE3:QUAT or VERTEX3)")
     if graph.initialised_from_edges:
         raise InputError(
             name,
@@ -339,7 +317,7 @@ def _parse_g2o(text, name, times, rate) -> Trajectory:
     lines = graph.vertex_lines if graph.vertex_lines is not None else np.zeros(graph.num_vertices, dtype=np.intp)
     return Trajectory(
         t,
-        graph.poses,
+        graph.poses if graph.dim == 3 else _lift_planar(graph.poses),
         "g2o",
         name,
         np.asarray(lines, dtype=np.intp),
@@ -353,12 +331,20 @@ def _parse_g2o(text, name, times, rate) -> Trajectory:
     )
 
 
+def _lift_planar(poses: np.ndarray) -> np.ndarray:
+    """SE(3) poses (n, 4, 4) of SE(2) poses (n, 3, 3): z = 0, the rotation about z (the 2x2 block as it is)."""
+    out = np.zeros((poses.shape[0], 4, 4))
+    out[:, :2, :2], out[:, :2, 3] = poses[:, :2, :2], poses[:, :2, 2]
+    out[:, 2, 2] = out[:, 3, 3] = 1.0
+    return out
+
+
 def _side_times(name: str, n: int, times, rate: float) -> tuple[np.ndarray, bool]:
     if times is None:
         if not (rate > 0 and math.isfinite(rate)):
             raise ValueError("rate must be a positive number of Hz")
         return np.arange(n) / float(rate), False
-    label, t, lines = times
+    label, t, lines = times[0], times[1], times[2]
     if t.size != n:
         raise InputError(label, None, f"{t.size} timestamps for the {n} poses of {name}: one a line, one per pose")
     bad = np.nonzero(t[1:] <= t[:-1])[0]
@@ -469,8 +455,7 @@ def _warn_all(notes: list[str]) -> list[str]:
 
 def _quaternion_poses(name: str, lines: np.ndarray, t: np.ndarray, q_xyzw: np.ndarray) -> tuple[np.ndarray, list[str]]:
     """Poses from translations and [x y z w] quaternions, normalised as GTSAM does; checks the norms."""
-    with np.errstate(over="ignore", invalid="ignore"):  # huge numbers: an infinite norm, refused below
-        q, norm = rot.normalise_quaternion(q_xyzw)
+    c, norm = quaternion_rotations(q_xyzw)  # huge numbers: an infinite norm, refused below
     dev = np.abs(norm - 1.0)
     bad = np.nonzero(~(dev <= QUAT_MAX))[0]
     if bad.size:
@@ -482,7 +467,7 @@ def _quaternion_poses(name: str, lines: np.ndarray, t: np.ndarray, q_xyzw: np.nd
             "not a rotation (columns in the wrong order?)",
         )
     notes = _deviation_notes(name, lines, dev, QUAT_WARN, "quaternions were off unit norm", "normalised")
-    return rot.homogeneous(rot.quaternion_to_matrix(q), t), _warn_all(notes)
+    return rot.homogeneous(c, t), _warn_all(notes)
 
 
 def _project_rotations(name: str, lines: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, list[str]]:
@@ -500,11 +485,7 @@ def _project_rotations(name: str, lines: np.ndarray, c: np.ndarray) -> tuple[np.
             else f"far from orthonormal ({dev[b]:.3g} off)"
         )
         raise InputError(name, lines[b], f"the 3x3 block is not a rotation: {why}")
-    out = c.copy()
-    fix = np.nonzero(dev > _EXACT)[0]
-    if fix.size:
-        out[fix] = rot.nearest_rotation(c[fix])
-    return out, _deviation_notes(
+    return matrix_rotations(c), _deviation_notes(
         name, lines, dev, ROT_WARN, "rotation matrices were off orthonormal", "projected onto SO(3)"
     )
 
@@ -593,252 +574,3 @@ def _time_text(traj: Trajectory, k: int) -> str:
 def _where(traj: Trajectory, k: int) -> str:
     line = traj.line_of(k)
     return f"line {line}" if line else f"pose {k}"
-
-
-# ------------------------------------------------------------------ writing ---
-
-
-def _unchanged(traj: Trajectory, fmt: str) -> np.ndarray:
-    """(n,) True where the pose is the one the kept numbers give (so they can be written as read)."""
-    n = len(traj)
-    if traj.params is None or traj.format == "g2o" or traj.params.shape[0] != n:
-        return np.zeros(n, dtype=bool)
-    same_kind = (traj.format == "kitti") == (fmt == "kitti")
-    if not same_kind:
-        return np.zeros(n, dtype=bool)
-    p = traj.params
-    ok = np.isfinite(p).all(axis=1)
-    again = np.zeros((n, 4, 4))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        if traj.format == "kitti":
-            m = p.reshape(-1, 3, 4)
-            c = m[:, :, :3].copy()
-            gram = np.swapaxes(c, 1, 2) @ c
-            fix = np.nonzero(ok & (np.abs(gram - np.eye(3)).max(axis=(1, 2)) > _EXACT))[0]
-            if fix.size:
-                c[fix] = rot.nearest_rotation(c[fix])
-            again = rot.homogeneous(c, m[:, :, 3])
-        else:
-            q, _ = rot.normalise_quaternion(p[:, 3:7])
-            again = rot.homogeneous(rot.quaternion_to_matrix(q), p[:, :3])
-    return ok & (again == traj.poses).all(axis=(1, 2))
-
-
-def _pose_params(traj: Trajectory, fmt: str, rows: np.ndarray, same: np.ndarray) -> np.ndarray:
-    """The numbers to write for poses ``rows``: as read where unchanged (``same``), else from the pose,
-    a quaternion on the side (sign) of the one read, if any."""
-    poses = traj.poses[rows]
-    if fmt == "kitti":
-        out = poses[:, :3, :4].reshape(-1, 12).copy()
-    else:
-        out = np.concatenate([poses[:, :3, 3], rot.matrix_to_quaternion(poses[:, :3, :3])], axis=1)
-        p = traj.params
-        read = p[rows] if p is not None and traj.format != "kitti" and p.shape == (len(traj), 7) else None
-        if read is not None:
-            with np.errstate(invalid="ignore"):  # NaN rows (merged poses): no side to keep
-                flip = np.einsum("ij,ij->i", out[:, 3:], read[:, 3:]) < 0
-            out[flip, 3:] *= -1.0
-    keep = same[rows]
-    if keep.any():
-        out[keep] = traj.params[rows[keep]]
-    return out
-
-
-def _seconds_text(traj: Trajectory) -> list[str]:
-    if traj.stamps_ns is not None:
-        ns = traj.stamps_ns.tolist()
-        return [f"{v // 1_000_000_000}.{v % 1_000_000_000:09d}" if v >= 0 else repr(v / 1e9) for v in ns]
-    return [repr(float(v)) for v in traj.timestamps.tolist()]
-
-
-def _nanoseconds(traj: Trajectory) -> list[int]:
-    """EuRoC times: the nanoseconds read, or the decimal seconds exactly in nanoseconds (int64; ValueError if not)."""
-    if traj.stamps_ns is not None:
-        return traj.stamps_ns.tolist()
-    far = np.nonzero(~(np.abs(traj.timestamps) < 9.2e9))[0]
-    if far.size:
-        raise ValueError(f"cannot write time {traj.timestamps[far[0]]!r} s as int64 nanoseconds (pose {far[0]})")
-    return [int((Decimal(repr(float(v))) * 1_000_000_000).to_integral_value()) for v in traj.timestamps.tolist()]
-
-
-def _source_index(traj: Trajectory, src: SourceLines | None) -> np.ndarray | None:
-    """(n,) the 0-based line of the text read that each pose came from, or None (no text, or no lines)."""
-    n = len(traj)
-    if src is None or traj.lines is None or len(traj.lines) != n:
-        return None
-    at = np.asarray(traj.lines, dtype=np.int64) - 1
-    if n and (at.min() < 0 or at.max() >= src.num_lines):
-        return None
-    return at
-
-
-def _as_read(traj: Trajectory, fmt: str, unchanged: np.ndarray, src: SourceLines, at: np.ndarray) -> np.ndarray:
-    """(n,) True where the pose's line as read (line ``at`` of ``src``) can be written back byte for byte:
-    the pose the one its numbers give (``unchanged``), and the line read again gives the very time,
-    numbers and EuRoC columns the trajectory holds (so a replaced time or column is never written stale)."""
-    ok = unchanged.copy()
-    idx = np.nonzero(ok)[0]
-    if not idx.size:
-        return ok
-    rows = [src.line(k).rstrip("\r\n").translate(_BLANKS) for k in at[idx].tolist()]
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            arr = np.loadtxt(rows, dtype=float, comments=None, delimiter="," if fmt == "euroc" else None, ndmin=2)
-    except ValueError:
-        return np.zeros_like(ok)
-    if arr.shape[0] != idx.size:
-        return np.zeros_like(ok)
-    if fmt == "kitti":
-        same = (arr == traj.params[idx]).all(axis=1) if arr.shape[1] == 12 else False
-    elif fmt == "tum":
-        same = (arr[:, 0] == traj.timestamps[idx]) & (arr[:, 1:] == traj.params[idx]).all(axis=1)
-    else:
-        same = _euroc_as_read(traj, idx, rows, arr)
-    ok[idx] = same
-    return ok
-
-
-def _euroc_as_read(traj: Trajectory, idx: np.ndarray, rows: list[str], arr: np.ndarray) -> np.ndarray | bool:
-    """Rows idx of an EuRoC trajectory whose lines ``rows`` (read as ``arr``) give its nanoseconds,
-    numbers and columns."""
-    cols = traj.columns
-    width = _EUROC_MIN + (0 if cols is None else cols.shape[1])
-    ns = _int64s([r.split(",", 1)[0] for r in rows])
-    if arr.shape[1] != width or ns is None or traj.stamps_ns is None or (cols is not None and len(cols) != len(traj)):
-        return False
-    same = (ns == traj.stamps_ns[idx]) & (arr[:, [1, 2, 3, 5, 6, 7, 4]] == traj.params[idx]).all(axis=1)
-    if cols is not None:
-        same &= (arr[:, _EUROC_MIN:] == cols[idx]).all(axis=1)
-    return same
-
-
-def _canonical(traj: Trajectory, fmt: str, rows: np.ndarray, same: np.ndarray) -> list[str]:
-    """The lines of poses ``rows`` in the format's own form (numbers as read where unchanged, else repr)."""
-    params = _pose_params(traj, fmt, rows, same).tolist()
-    if fmt == "kitti":
-        return [" ".join(map(repr, p)) for p in params]
-    if fmt == "tum":
-        seconds = _seconds_text(traj)
-        return [f"{seconds[k]} " + " ".join(map(repr, p)) for k, p in zip(rows.tolist(), params)]
-    cols = traj.columns if traj.columns is not None and traj.columns.shape[0] == len(traj) else None
-    extra = cols[rows].tolist() if cols is not None else [[]] * rows.size
-    ns = _nanoseconds(traj)
-    return [
-        f"{ns[k]}," + ",".join(map(repr, [p[0], p[1], p[2], p[6], p[3], p[4], p[5]] + c))
-        for k, p, c in zip(rows.tolist(), params, extra)
-    ]
-
-
-def format_trajectory(traj: Trajectory, format: str | None = None) -> str:
-    """The text of a trajectory in ``format`` (default: the one it was read in); see the module notes
-    for what is kept byte for byte and write_trajectory."""
-    fmt = format or traj.format
-    if fmt not in FORMATS:
-        raise ValueError(f"unknown format {fmt!r}: expected one of {', '.join(FORMATS)}")
-    bad = ~np.isfinite(traj.poses.reshape(len(traj), -1)).all(axis=1)
-    if bad.any():
-        raise ValueError(f"cannot write a non-finite pose (pose {int(np.argmax(bad))})")
-    if fmt == "g2o":
-        return _format_g2o(traj)
-    src = traj.text_lines if fmt == traj.format else None  # kept lines go back into a file of their format
-    newline = traj.text_lines.newline if traj.text_lines is not None else "\n"
-    at = _source_index(traj, src)
-    same = _unchanged(traj, fmt)
-    verbatim = _as_read(traj, fmt, same, src, at) if at is not None else np.zeros(len(traj), dtype=bool)
-    redo = np.nonzero(~verbatim)[0]
-    ends = [newline] * redo.size if at is None else src.ends(at[redo].tolist())
-    lines = [line + end for line, end in zip(_canonical(traj, fmt, redo, same), ends)]  # its line's line end
-    if redo.size == len(traj):
-        texts = lines
-    else:
-        texts = src.lines(at.tolist())
-        for k, line in zip(redo.tolist(), lines):
-            texts[k] = line
-    extra = [(line, _kept_line(src, line, text, newline)) for line, text in traj.extra] if fmt == traj.format else []
-    if fmt == "euroc" and _needs_header(traj, extra):
-        extra = [(0, EUROC_HEADER + newline)] + extra
-    return (src.bom if src is not None else "") + _merge_lines(texts, traj.lines, extra, newline)
-
-
-def _kept_line(src: SourceLines | None, line: int, text: str, newline: str) -> str:
-    """A kept line as read, line end included, if it is the source's line ``line``; else ``text`` and a line end."""
-    if src is not None and 1 <= line <= src.num_lines:
-        raw = src.line(line - 1)
-        if raw.rstrip("\r\n") == text:
-            return raw
-    return text + newline
-
-
-def _needs_header(traj: Trajectory, extra: list[tuple[int, str]]) -> bool:
-    """An EuRoC file gets the column names unless it was read from one (kept as it was) or has a comment."""
-    if traj.format == "euroc" and traj.text_lines is not None:
-        return False
-    return not any(text.lstrip().startswith("#") for _, text in extra)
-
-
-def _merge_lines(texts: list[str], lines: np.ndarray | None, extra, newline: str = "\n") -> str:
-    """Pose lines and kept lines (each with its line end) in source order, kept lines without a place
-    first; a line without a line end that is not the last gets ``newline``."""
-    n = len(texts)
-    pk = np.zeros(n) if lines is None or len(lines) != n else np.asarray(lines, dtype=float)
-    if (pk <= 0).any():
-        pk = np.arange(1, n + 1, dtype=float) + (max((line for line, _ in extra), default=0))
-    if extra or not (np.diff(pk) > 0).all():
-        xk = np.array([line for line, _ in extra], dtype=float)
-        keys = np.concatenate([xk, pk])
-        kind = np.concatenate([np.zeros(len(extra)), np.ones(n)])
-        order = np.lexsort((np.arange(keys.size), kind, keys))
-        allt = [text for _, text in extra] + texts
-        texts = [allt[i] for i in order.tolist()]
-    if not all(map(_has_end, texts[:-1])):
-        texts = [text if _has_end(text) else text + newline for text in texts[:-1]] + texts[-1:]
-    return "".join(texts)
-
-
-def _has_end(text: str) -> bool:
-    return text[-1:] in ("\n", "\r")
-
-
-def _format_g2o(traj: Trajectory) -> str:
-    from ..graph import PoseGraph
-    from .g2o import format_g2o
-
-    graph = traj.graph
-    if graph is not None and graph.num_vertices == len(traj):
-        return format_g2o(graph.with_poses(traj.poses))
-    z = np.zeros(0, dtype=np.intp)
-    vertices = PoseGraph(
-        dim=3,
-        ids=np.arange(len(traj)),
-        poses=traj.poses,
-        edge_i=z,
-        edge_j=z,
-        measured=np.zeros((0, 4, 4)),
-        information=np.zeros((0, 6, 6)),
-        source=traj.source,
-    )
-    return format_g2o(vertices)
-
-
-def format_timestamps(traj: Trajectory) -> str:
-    """The times of a trajectory, one a line in seconds (a KITTI / g2o side file), full precision."""
-    return "".join(t + "\n" for t in _seconds_text(traj))
-
-
-def encode_trajectory(traj: Trajectory, format: str | None = None, gz: bool = False) -> bytes:
-    """The file's bytes (see format_trajectory), gzip-compressed if ``gz``."""
-    data = format_trajectory(traj, format).encode("utf-8")
-    return gzip.compress(data, mtime=0) if gz else data
-
-
-def write_trajectory(
-    traj: Trajectory, path: str | os.PathLike, format: str | None = None, *, timestamps: str | os.PathLike | None = None
-) -> None:
-    """Write ``traj`` to ``path`` atomically in ``format`` (default: the format read; '.gz' compresses).
-
-    ``timestamps``: also write the times (seconds, one a line) there, for formats without times.
-    """
-    write_bytes(path, encode_trajectory(traj, format, str(path).endswith(".gz")))
-    if timestamps is not None:
-        write_bytes(timestamps, format_timestamps(traj).encode("utf-8"))

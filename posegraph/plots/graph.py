@@ -9,7 +9,7 @@ import numpy as np
 
 from .figure import equal_3d, figure, positions, save
 
-__all__ = ["plot_optimization", "plot_cost_curves"]
+__all__ = ["plot_optimization", "plot_cost_curves", "cost_limits"]
 
 
 def plot_optimization(
@@ -28,7 +28,9 @@ def plot_optimization(
 
     ``before``/``after``: poses (n, d+1, d+1) in vertex order; ``costs``: cost at iterations 0..k;
     ``edges``: (i, j) vertex indices, drawn faintly on the result (loop closures show up);
-    ``file_cost``: the cost at the file's poses, drawn as a reference line when the start differs;
+    ``file_cost``: the cost at the file's poses, when the start differs: a reference line if it falls within
+    the curve's range (``cost_limits``), else named in the legend (the iterations keep the axis); the cost
+    above the final one is drawn on a second log axis;
     ``rejected``: indices into ``edges`` of the edges GNC rejected, drawn in magenta over the others;
     ``position_cov``: world-frame position covariances (n, d, d) of ``after``: 2-sigma ellipses in the top view.
     """
@@ -63,20 +65,64 @@ def plot_optimization(
     ax.set_ylabel("y [m]")
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
-    axc = fig.add_subplot(1, panels, col + 1)
+    _draw_costs(fig.add_subplot(1, panels, col + 1), np.asarray(costs, dtype=float), file_cost)
+    save(fig, path, title)
+
+
+def cost_limits(costs: Sequence[float], file_cost: float | None = None) -> tuple[float, float, bool]:
+    """(low, high) limits of a log cost axis that hold the curve's positive finite costs (a margin of 5 % of
+    the span each side, at least one decade in all), and whether ``file_cost`` lies within them."""
     c = np.asarray(costs, dtype=float)
-    axc.semilogy(np.arange(c.size), np.maximum(c, np.finfo(float).tiny), "o-", color="tab:green", ms=4, label="cost")
-    if file_cost is not None and c.size and not np.isclose(file_cost, c[0]):
-        axc.axhline(file_cost, color="tab:red", ls="--", lw=0.8, label=f"at the file's poses ({file_cost:.4g})")
-        axc.legend(loc="best", fontsize=8)
+    c = np.log10(c[np.isfinite(c) & (c > 0)])
+    if c.size == 0:
+        return 0.1, 10.0, False
+    lo, hi = float(c.min()), float(c.max())
+    if hi - lo < 1.0:
+        mid = 0.5 * (lo + hi)
+        lo, hi = mid - 0.5, mid + 0.5
+    pad = 0.05 * (hi - lo)
+    low, high = 10 ** (lo - pad), 10 ** (hi + pad)
+    inside = file_cost is not None and bool(np.isfinite(file_cost)) and low <= file_cost <= high
+    return low, high, inside
+
+
+def _draw_costs(axc, c: np.ndarray, file_cost: float | None) -> None:
+    """The cost per iteration on a log axis fitted to the curve; the file's cost as a line within it, else
+    named in the legend only (a start far below the file's poses keeps the iterations readable)."""
     from matplotlib.ticker import MaxNLocator
 
+    axc.semilogy(np.arange(c.size), np.maximum(c, np.finfo(float).tiny), "o-", color="tab:green", ms=4, label="cost")
+    low, high, inside = cost_limits(c, file_cost)
+    axc.set_ylim(low, high)
+    if file_cost is not None and c.size and not np.isclose(file_cost, c[0]):
+        text = f"at the file's poses ({file_cost:.4g})"
+        if inside:
+            axc.axhline(file_cost, color="tab:red", ls="--", lw=0.8, label=text)
+        else:
+            above = not (np.isfinite(file_cost) and file_cost < low)
+            side = "above" if above else "below"
+            axc.plot([], [], ls="none", marker="^" if above else "v", color="tab:red", label=f"{text}, {side} the axis")
+    _draw_excess(axc, c)
     axc.xaxis.set_major_locator(MaxNLocator(integer=True))
     axc.set_title("cost per iteration")
     axc.set_xlabel("iteration")
     axc.set_ylabel("cost (log scale)")
     axc.grid(alpha=0.3, which="both")
-    save(fig, path, title)
+
+
+def _draw_excess(axc, c: np.ndarray) -> None:
+    """The cost above the final one, on a second log axis (right): the late iterations, flat on the cost's
+    own scale, stay readable; one legend for both axes."""
+    excess = c[:-1] - c[-1] if c.size >= 3 else np.zeros(0)
+    handles, labels = axc.get_legend_handles_labels()
+    if np.any(excess > 0):
+        ax2 = axc.twinx()
+        ax2.semilogy(np.arange(excess.size), np.where(excess > 0, excess, np.nan), "s--", color="0.45", ms=3, lw=0.8)
+        ax2.set_ylabel("cost - final cost (log scale)", color="0.35")
+        handles.append(ax2.get_lines()[0])
+        labels.append("cost - final cost (right)")
+    if len(handles) > 1:
+        axc.legend(handles, labels, loc="upper right", fontsize=8)
 
 
 def _draw_edges(ax, pa: np.ndarray, edges: tuple[np.ndarray, np.ndarray], rejected: np.ndarray | None) -> None:

@@ -1,157 +1,219 @@
-"""Trajectory error against ground truth: APE and RPE, with GTSAM's alignment.
+"""Trajectory error against ground truth, APE and RPE, with evo 1.38's definitions (docs/evaluation.md).
 
-Conventions (as evo's): poses ``T_world_body``; an estimate is matched to the
-ground truth by timestamp (each estimate time to the nearest ground-truth time
-within ``t_max_diff`` seconds, each ground-truth pose used once), then aligned
-to it by ``align``:
+Poses are ``T_world_body``.  The steps, each in its module:
 
-- ``none``: as they are;
-- ``se3``: the rigid motion ``G`` (``gtsam.Pose3.Align`` of the matched
-  positions) that best maps the estimate's positions onto the truth's;
-  every estimated pose becomes ``G T``;
-- ``sim3``: a similarity (``gtsam.Similarity3.Align``), for monocular
-  trajectories of unknown scale: positions ``s (R p + t)``, rotations ``R C``.
-
-APE, per matched pose: the translation error ``|p_est - p_gt|`` (m) and the
-rotation error, the angle of ``C_gt^T C_est`` (degrees).  RPE, per pair of
-matched poses ``delta`` seconds apart (the first at least ``delta`` later):
-the same two numbers for ``E = (T_gt,i^-1 T_gt,j)^-1 (T_est,i^-1 T_est,j)``.
-Each is summarised by RMSE, mean, median and max.
+1. association (``association``): evo's nearest-stamp rule within ``t_max_diff`` (inclusive, not
+   one-to-one), ``t_offset`` added to the estimate's stamps;
+2. alignment (``alignment``): none, or Umeyama on positions (``se3``, ``sim3``) over the first
+   ``n_to_align`` matched poses, or the origin alignment (``align_origin``);
+3. APE per matched pose and RPE per pair (``pose_errors``); RPE pairs in frames, seconds or metres,
+   consecutive or all, chosen on the reference or on the aligned estimate (``pairs``); pairs that
+   span a ground-truth gap longer than ``max_pair_gap`` are dropped and counted;
+4. statistics (``Stats``): rmse, mean, median, std (population), min, max, sse, as evo's.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..lie import so3
+from ..lie.rotations import homogeneous
+from .alignment import ALIGNMENTS, alignment, apply_alignment, apply_similarity, fit, origin_alignment
+from .association import associate
 from .model import Trajectory
+from .pairs import RPE_UNITS, default_max_gap, pairs_by_index, pairs_by_path, pairs_by_time, spans_gap
+from .pose_errors import ape_errors, rpe_errors
 
-__all__ = ["ALIGNMENTS", "Stats", "Errors", "associate", "alignment", "apply_alignment", "check_settings", "evaluate"]
+__all__ = [
+    "ALIGNMENTS",
+    "RPE_UNITS",
+    "PAIRS_FROM",
+    "Stats",
+    "Errors",
+    "associate",
+    "alignment",
+    "apply_alignment",
+    "check_settings",
+    "evaluate",
+]
 
-ALIGNMENTS = ("none", "se3", "sim3")
+PAIRS_FROM = ("reference", "estimate")
 
 
 @dataclass(frozen=True)
 class Stats:
-    """Summary of a set of errors (n,)."""
+    """Summary of a set of errors (n,), as evo's ``get_all_statistics`` (std: population, ddof 0)."""
 
     rmse: float
     mean: float
     median: float
+    std: float
+    min: float
     max: float
+    sse: float
     count: int
 
     @classmethod
     def of(cls, e: np.ndarray) -> Stats:
+        """The statistics of e (n,); NaN and count 0 for no errors."""
+        e = np.asarray(e, dtype=float)
         if e.size == 0:
-            return cls(float("nan"), float("nan"), float("nan"), float("nan"), 0)
+            nan = float("nan")
+            return cls(nan, nan, nan, nan, nan, nan, nan, 0)
+        sq = np.power(e, 2)
         return cls(
-            float(np.sqrt(np.mean(e * e))), float(np.mean(e)), float(np.median(e)), float(np.max(e)), int(e.size)
+            rmse=math.sqrt(np.mean(sq)),
+            mean=float(np.mean(e)),
+            median=float(np.median(e)),
+            std=float(np.std(e)),
+            min=float(np.min(e)),
+            max=float(np.max(e)),
+            sse=float(np.sum(sq)),
+            count=int(e.size),
         )
 
     def to_dict(self) -> dict:
-        return {"rmse": self.rmse, "mean": self.mean, "median": self.median, "max": self.max, "count": self.count}
+        return {
+            "rmse": self.rmse,
+            "mean": self.mean,
+            "median": self.median,
+            "std": self.std,
+            "min": self.min,
+            "max": self.max,
+            "sse": self.sse,
+            "count": self.count,
+        }
 
 
 @dataclass(frozen=True)
 class Errors:
-    """APE and RPE of one trajectory against the truth, with the per-pose APE for plots."""
+    """APE and RPE of one trajectory against the truth: statistics, per-pose and per-pair errors, settings.
+
+    m matched poses, p kept RPE pairs; times in seconds, each trajectory's own clock.
+    """
 
     ape_trans: Stats  # m
     ape_rot: Stats  # degrees
     rpe_trans: Stats  # m
     rpe_rot: Stats  # degrees
-    times: np.ndarray  # (m,) matched estimate times (s)
+    times: np.ndarray  # (m,) matched estimate times
     ape_trans_each: np.ndarray  # (m,)
     ape_rot_each: np.ndarray  # (m,)
     aligned: np.ndarray  # (m, 4, 4) the matched estimate poses after alignment
-    alignment: np.ndarray  # (4, 4) the applied transform (similarity: the top-left block holds s R)
+    alignment: np.ndarray  # (4, 4) the applied transform [[s R, t], [0, 1]]
+    gt_times: np.ndarray  # (m,) matched ground-truth times
+    reference: np.ndarray  # (m, 4, 4) the matched ground-truth poses
+    scale: float  # s of the alignment (1 unless sim3)
+    rpe_pairs: np.ndarray  # (p, 2) indices (i, j) into the matched arrays
+    rpe_times: np.ndarray  # (p,) the estimate time of each pair's second pose
+    rpe_trans_each: np.ndarray  # (p,)
+    rpe_rot_each: np.ndarray  # (p,)
+    dropped_pairs: int  # pairs dropped for spanning a ground-truth gap
+    settings: dict = field(default_factory=dict)  # the settings used (max_pair_gap: the value applied)
 
     def to_dict(self) -> dict:
+        """The statistics, the dropped pairs, the alignment (4x4 list), the scale and the settings."""
         return {
             "ape_trans_m": self.ape_trans.to_dict(),
             "ape_rot_deg": self.ape_rot.to_dict(),
             "rpe_trans_m": self.rpe_trans.to_dict(),
             "rpe_rot_deg": self.rpe_rot.to_dict(),
+            "dropped_pairs": self.dropped_pairs,
+            "alignment": self.alignment.tolist(),
+            "scale": self.scale,
+            "settings": dict(self.settings),
+        }
+
+    def per_pose(self) -> dict:
+        """Per matched pose (lists of m): estimate and ground-truth times, APE translation (m) and rotation (deg)."""
+        return {
+            "times": self.times.tolist(),
+            "gt_times": self.gt_times.tolist(),
+            "ape_trans_m": self.ape_trans_each.tolist(),
+            "ape_rot_deg": self.ape_rot_each.tolist(),
+        }
+
+    def per_pair(self) -> dict:
+        """Per kept RPE pair (lists of p): i, j, the time of j, RPE translation (m) and rotation (deg)."""
+        return {
+            "i": self.rpe_pairs[:, 0].tolist(),
+            "j": self.rpe_pairs[:, 1].tolist(),
+            "times": self.rpe_times.tolist(),
+            "rpe_trans_m": self.rpe_trans_each.tolist(),
+            "rpe_rot_deg": self.rpe_rot_each.tolist(),
         }
 
 
-def associate(t_est: np.ndarray, t_gt: np.ndarray, max_diff: float) -> tuple[np.ndarray, np.ndarray]:
-    """(i_est, i_gt) index pairs: each estimate time to the nearest truth time within max_diff, each truth once."""
-    t_est, t_gt = np.asarray(t_est, dtype=float), np.asarray(t_gt, dtype=float)
-    if t_gt.size == 0 or t_est.size == 0:
-        return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
-    right = np.clip(np.searchsorted(t_gt, t_est), 0, t_gt.size - 1)
-    left = np.clip(right - 1, 0, t_gt.size - 1)
-    pick = np.where(np.abs(t_gt[left] - t_est) <= np.abs(t_gt[right] - t_est), left, right)
-    diff = np.abs(t_gt[pick] - t_est)
-    ok = np.nonzero(diff <= max_diff)[0]
-    order = ok[np.argsort(diff[ok], kind="stable")]
-    _, first = np.unique(pick[order], return_index=True)
-    keep = np.sort(order[first])
-    return keep.astype(np.intp), pick[keep].astype(np.intp)
+def _choice(name: str, value: str, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise ValueError(f"{name} {value!r} is unknown: expected one of {', '.join(choices)}")
 
 
-def alignment(est: np.ndarray, gt: np.ndarray, how: str) -> np.ndarray:
-    """The 4x4 transform aligning matched estimate poses (m, 4, 4) to the truth (top-left s R for sim3)."""
-    import gtsam
-
-    if how not in ALIGNMENTS:
-        raise ValueError(f"unknown alignment {how!r}: expected one of {', '.join(ALIGNMENTS)}")
-    if how == "none":
-        return np.eye(4)
-    a = np.ascontiguousarray(gt[:, :3, 3].T)
-    b = np.ascontiguousarray(est[:, :3, 3].T)
-    if est.shape[0] < 3:
-        raise ValueError(f"{how} alignment needs at least 3 matched poses, got {est.shape[0]}")
-    if how == "se3":
-        pose = gtsam.Pose3.Align(a, b)
-        if pose is None:
-            raise ValueError("se3 alignment failed: the matched positions are degenerate (collinear?)")
-        return pose.matrix()
-    sim = gtsam.Similarity3.Align([(a[:, k], b[:, k]) for k in range(a.shape[1])])
-    s = float(sim.scale())
-    if not (np.isfinite(s) and s > 0):
-        raise ValueError("sim3 alignment failed: the matched positions are degenerate (collinear?)")
-    out = np.eye(4)
-    out[:3, :3] = s * sim.rotation().matrix()
-    out[:3, 3] = s * np.asarray(sim.translation())
-    return out
+def _positive(value) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and np.isfinite(value) and value > 0
 
 
-def apply_alignment(g: np.ndarray, poses: np.ndarray) -> np.ndarray:
-    """Poses (m, 4, 4) after the alignment g: positions g(p), rotations R_g C (scale removed)."""
-    sr = g[:3, :3]
-    s = np.cbrt(np.linalg.det(sr))
-    out = poses.copy()
-    out[:, :3, :3] = (sr / s) @ poses[:, :3, :3]
-    out[:, :3, 3] = np.einsum("ij,nj->ni", sr, poses[:, :3, 3]) + g[:3, 3]
-    return out
+def _check_alignment(align: str, n_to_align, align_origin: bool) -> None:
+    if n_to_align is not None:
+        if align == "none":
+            raise ValueError("n_to_align needs align 'se3' or 'sim3'")
+        if isinstance(n_to_align, bool) or not isinstance(n_to_align, (int, np.integer)) or n_to_align < 3:
+            raise ValueError(f"n_to_align must be an integer >= 3 (the poses an alignment needs), got {n_to_align!r}")
+    if align_origin and align != "none":
+        raise ValueError(f"align_origin cannot be used with align {align!r}: choose one alignment (as evo)")
 
 
-def _angle_deg(c: np.ndarray) -> np.ndarray:
-    return np.degrees(np.linalg.norm(so3.log(c), axis=-1))
-
-
-def _relative(poses: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
-    a, b = poses[i], poses[j]
-    ct = np.swapaxes(a[:, :3, :3], 1, 2)
-    out = np.zeros((i.size, 4, 4))
-    out[:, :3, :3] = ct @ b[:, :3, :3]
-    out[:, :3, 3] = np.einsum("nij,nj->ni", ct, b[:, :3, 3] - a[:, :3, 3])
-    out[:, 3, 3] = 1.0
-    return out
-
-
-def check_settings(align: str = "none", t_max_diff: float = 0.01, rpe_delta: float = 1.0) -> None:
+def check_settings(
+    align: str = "none",
+    t_max_diff: float = 0.01,
+    rpe_delta: float = 1.0,
+    *,
+    t_offset: float = 0.0,
+    n_to_align: int | None = None,
+    align_origin: bool = False,
+    rpe_unit: str = "seconds",
+    all_pairs: bool = False,
+    max_pair_gap: float | None = None,
+    pairs_from: str = "reference",
+) -> None:
     """ValueError, naming the parameter first, for settings ``evaluate`` cannot use."""
-    if align not in ALIGNMENTS:
-        raise ValueError(f"align {align!r} is unknown: expected one of {', '.join(ALIGNMENTS)}")
+    _choice("align", align, ALIGNMENTS)
+    _choice("rpe_unit", rpe_unit, RPE_UNITS)
+    _choice("pairs_from", pairs_from, PAIRS_FROM)
     for name, value in (("t_max_diff", t_max_diff), ("rpe_delta", rpe_delta)):
-        if not (np.isfinite(value) and value > 0):
+        if not _positive(value):
             raise ValueError(f"{name} must be a positive number")
+    if rpe_unit == "frames" and not float(rpe_delta).is_integer():
+        raise ValueError(f"rpe_delta must be a whole number of frames (>= 1) for rpe_unit 'frames', got {rpe_delta!r}")
+    if not (isinstance(t_offset, (int, float, np.integer, np.floating)) and np.isfinite(t_offset)):
+        raise ValueError("t_offset must be a finite number (seconds added to the estimate's times)")
+    if max_pair_gap is not None and not (_positive(max_pair_gap) or max_pair_gap == math.inf):
+        raise ValueError("max_pair_gap must be a positive number of seconds (math.inf keeps every pair)")
+    _check_alignment(align, n_to_align, align_origin)
+
+
+def _aligned(
+    est: np.ndarray, gt: np.ndarray, align: str, n_to_align: int | None, align_origin: bool
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """(the aligned estimate (m, 4, 4), the transform (4, 4), the scale)."""
+    if align_origin:
+        g = origin_alignment(est, gt)
+        return apply_similarity(g[:3, :3], g[:3, 3], 1.0, est), g, 1.0
+    if align == "none":
+        return est.copy(), np.eye(4), 1.0
+    r, t, s = fit(est, gt, align, n_to_align)
+    return apply_similarity(r, t, s, est), homogeneous(s * r, t), s
+
+
+def _rpe_pairs(unit: str, delta: float, all_pairs: bool, poses: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """The pairs (p, 2) of the unit's rule on the chosen poses (m, 4, 4) and their times (m,)."""
+    if unit == "frames":
+        return pairs_by_index(poses.shape[0], int(delta), all_pairs)
+    if unit == "meters":
+        return pairs_by_path(poses[:, :3, 3], delta, all_pairs)
+    return pairs_by_time(times, delta, all_pairs)
 
 
 def evaluate(
@@ -160,38 +222,81 @@ def evaluate(
     align: str = "none",
     t_max_diff: float = 0.01,
     rpe_delta: float = 1.0,
+    *,
+    t_offset: float = 0.0,
+    n_to_align: int | None = None,
+    align_origin: bool = False,
+    rpe_unit: str = "seconds",
+    all_pairs: bool = False,
+    max_pair_gap: float | None = None,
+    pairs_from: str = "reference",
 ) -> Errors:
     """APE and RPE of an estimated trajectory against the ground truth (see the module notes).
 
-    Raises ValueError when fewer than 2 poses match (with the count) or the alignment is degenerate.
+    ``rpe_unit`` frames and meters pair as evo does; seconds pairs every matched pose with the first
+    at least ``rpe_delta`` later (``all_pairs``: the nearest to it within 10%).  ``pairs_from``: the
+    poses (and times) pairs are chosen on, the ground truth's or the aligned estimate's (evo's default).
+    ``max_pair_gap`` None: 10 times the median interval of the raw ground-truth times; ``math.inf``
+    keeps every pair (evo).  Raises ValueError for bad settings (``check_settings``), when fewer than
+    2 poses match (with the count) or when the alignment is degenerate.
     """
-    check_settings(align, t_max_diff, rpe_delta)
-    t_est, est, t_gt, gt = estimate.timestamps, estimate.poses, ground_truth.timestamps, ground_truth.poses
-    i_est, i_gt = associate(t_est, t_gt, t_max_diff)
+    check_settings(
+        align,
+        t_max_diff,
+        rpe_delta,
+        t_offset=t_offset,
+        n_to_align=n_to_align,
+        align_origin=align_origin,
+        rpe_unit=rpe_unit,
+        all_pairs=all_pairs,
+        max_pair_gap=max_pair_gap,
+        pairs_from=pairs_from,
+    )
+    t_est, t_gt = np.asarray(estimate.timestamps, dtype=float), np.asarray(ground_truth.timestamps, dtype=float)
+    i_est, i_gt = associate(t_est, t_gt, t_max_diff, t_offset)
     if i_est.size < 2:
         raise ValueError(
             f"only {i_est.size} estimate poses have a ground-truth pose within {t_max_diff:g} s "
             "(different time bases? raise --t-max-diff)"
         )
-    e, g = est[i_est], gt[i_gt]
-    g_align = alignment(e, g, align)
-    e = apply_alignment(g_align, e)
-    trans = np.linalg.norm(e[:, :3, 3] - g[:, :3, 3], axis=1)
-    rot = _angle_deg(np.swapaxes(g[:, :3, :3], 1, 2) @ e[:, :3, :3])
-    t = np.asarray(t_gt, dtype=float)[i_gt]
-    j = np.searchsorted(t, t + rpe_delta - 1e-9)
-    ok = np.nonzero(j < t.size)[0]
-    rel_e = _relative(e, ok, j[ok])
-    rel_g = _relative(g, ok, j[ok])
-    err = _relative(np.concatenate([rel_g, rel_e]), np.arange(ok.size), np.arange(ok.size) + ok.size)
+    g, times, gt_times = ground_truth.poses[i_gt], t_est[i_est], t_gt[i_gt]
+    e, transform, scale = _aligned(estimate.poses[i_est], g, align, n_to_align, align_origin)
+    on_reference = pairs_from == "reference"
+    pairs = _rpe_pairs(rpe_unit, rpe_delta, all_pairs, g if on_reference else e, gt_times if on_reference else times)
+    gap = default_max_gap(t_gt) if max_pair_gap is None else float(max_pair_gap)
+    spanning = spans_gap(t_gt, i_gt, pairs, gap)
+    pairs = pairs[~spanning]
+    ape_t, ape_r = ape_errors(e, g)
+    rpe_t, rpe_r = rpe_errors(e, g, pairs)
+    settings = {
+        "align": align,
+        "t_max_diff": t_max_diff,
+        "t_offset": t_offset,
+        "n_to_align": n_to_align,
+        "align_origin": align_origin,
+        "rpe_delta": rpe_delta,
+        "rpe_unit": rpe_unit,
+        "all_pairs": all_pairs,
+        "max_pair_gap": gap,
+        "pairs_from": pairs_from,
+    }
     return Errors(
-        ape_trans=Stats.of(trans),
-        ape_rot=Stats.of(rot),
-        rpe_trans=Stats.of(np.linalg.norm(err[:, :3, 3], axis=1)),
-        rpe_rot=Stats.of(_angle_deg(err[:, :3, :3])),
-        times=np.asarray(t_est, dtype=float)[i_est],
-        ape_trans_each=trans,
-        ape_rot_each=rot,
+        ape_trans=Stats.of(ape_t),
+        ape_rot=Stats.of(ape_r),
+        rpe_trans=Stats.of(rpe_t),
+        rpe_rot=Stats.of(rpe_r),
+        times=times,
+        ape_trans_each=ape_t,
+        ape_rot_each=ape_r,
         aligned=e,
-        alignment=g_align,
+        alignment=transform,
+        gt_times=gt_times,
+        reference=g,
+        scale=float(scale),
+        rpe_pairs=pairs,
+        rpe_times=times[pairs[:, 1]],
+        rpe_trans_each=rpe_t,
+        rpe_rot_each=rpe_r,
+        dropped_pairs=int(np.count_nonzero(spanning)),
+        settings=settings,
     )
