@@ -15,7 +15,8 @@ from posegraph.lie import se3
 from posegraph.lie.numerical import numerical_jacobian
 
 CHARTS = list(cv.CHARTS.values())
-PAIRS = list(itertools.product(CHARTS, CHARTS))
+ALL = list(cv.ALL_CHARTS.values())  # with Ceres' and g2o's
+PAIRS = list(itertools.product(ALL, ALL))
 ANGLES = [0.0, 1e-9, 1e-4, 0.7, 2.0, 3.0, np.pi - 1e-4]
 TOL = 1e-9
 
@@ -81,7 +82,7 @@ def test_exp_and_log_jacobians_of_each_chart(c):
     np.testing.assert_allclose(c.log_jacobian(t) @ c.exp_jacobian(xi), EYE6[: len(t)], atol=1e-10)
 
 
-@pytest.mark.parametrize("c", CHARTS, ids=[c.name for c in CHARTS])
+@pytest.mark.parametrize("c", ALL, ids=[c.name for c in ALL])
 def test_between_jacobians_in_each_chart(c):
     rng = np.random.default_rng(4)
     t = poses(4)
@@ -91,9 +92,10 @@ def test_between_jacobians_in_each_chart(c):
     e, hi, hj = cv.between_jacobians(c, t, tj, z)
 
     def f(ti, tjj):
-        return c.from_sheet(se3.log(se3.inverse(ti @ z) @ tjj))
+        return c.between_error(ti, tjj, z)
 
-    np.testing.assert_allclose(e, f(t, tj), atol=1e-14)
+    if isinstance(c, cv.Chart):  # the exponential charts' error is the sheet's, reordered
+        np.testing.assert_allclose(e, c.from_sheet(se3.log(se3.inverse(t @ z) @ tj)), atol=1e-14)
     np.testing.assert_allclose(hi, numerical_jacobian(lambda d: f(c.perturb(t, d), tj), Z6), atol=TOL)
     np.testing.assert_allclose(hj, numerical_jacobian(lambda d: f(t, c.perturb(tj, d)), Z6), atol=TOL)
 
@@ -114,6 +116,9 @@ def test_gtsam_chart_is_gtsams_pose3():
 
 def test_chart_names():
     assert cv.chart("manif") is cv.chart("jaxlie") is cv.chart("sophus")
+    assert cv.chart("ceres-eigen") is cv.chart("ceres") and cv.chart("g2o").side == "right"
+    with pytest.raises(ValueError, match="no SE\\(2\\) counterpart"):
+        cv.tangent_map_se2(cv.chart("ceres"), cv.chart("barfoot"), np.eye(3))
     assert cv.chart("barfoot").side == "left" and cv.chart("gtsam").order == "phi-rho"
     with pytest.raises(ValueError, match="unknown chart"):
         cv.chart("quaternion")
@@ -142,3 +147,69 @@ def test_g2o_information_convention(size):
         eg = _g2o_error(se3.exp(e))
         cost_g2o, cost_phi = eg @ omega_g2o @ eg, e @ omega_phi @ e
         assert cost_phi == pytest.approx(cost_g2o, rel=30 * size)
+
+
+QUATERNION = list(cv.QUATERNION_CHARTS.values())
+
+
+@pytest.mark.parametrize("c", QUATERNION, ids=[c.name for c in QUATERNION])
+def test_quaternion_charts_exp_log_adjoint_and_first_order_map(c):
+    """Ceres' and g2o's charts: their analytic Jacobians against five-point differences of their own
+    retraction (angles up to 2.5 rad: nearer pi, g2o's 1 / w outgrows five-point's resolution; the
+    complex step judges there), and the half rotation."""
+    xi_sheet = twists(7, angles=[0.0, 1e-4, 0.7, 2.0, 2.5])
+    t = se3.exp(xi_sheet)
+    eye = np.broadcast_to(np.eye(6), (len(t), 6, 6))
+    xi = c.log(t)
+    base = c.exp(xi)
+    np.testing.assert_allclose(base, t, atol=1e-12)
+    np.testing.assert_allclose(
+        c.exp_jacobian(xi), numerical_jacobian(lambda d: c.local(base, c.exp(xi + d)), Z6), atol=1e-8
+    )
+    np.testing.assert_allclose(c.log_jacobian(t), numerical_jacobian(lambda d: c.log(c.perturb(t, d)), Z6), atol=1e-8)
+    np.testing.assert_allclose(c.from_left(t) @ c.to_left(t), eye, atol=1e-12)
+    left = cv.chart("barfoot")
+    np.testing.assert_allclose(
+        c.from_left(t), numerical_jacobian(lambda d: c.local(t, left.perturb(t, d)), Z6), atol=1e-8
+    )
+    near_pi = cv.example(twists(8, angles=[np.pi - 1e-3])[0])
+    assert cv.check_jacobians([c], [near_pi]).passed
+    # a small rotation about z by theta: the chart's rotation coordinate is theta / 2
+    theta = 1e-3
+    np.testing.assert_allclose(c.log(se3.exp(np.array([0, 0, 0, 0, 0, theta])))[5], theta / 2, rtol=1e-6)
+
+
+@pytest.mark.parametrize("c", ALL, ids=[c.name for c in ALL])
+def test_operations_jacobians_in_every_chart(c):
+    """act, inverse, compose, plus, minus and interpolation: each Jacobian against five-point differences."""
+    from posegraph.conventions import operations as ops
+
+    rng = np.random.default_rng(9)
+    ti, tj = se3.exp(rng.normal(size=6) * 0.5), se3.exp(rng.normal(size=6) * 0.5)  # relative angle ~1 rad
+    p = rng.normal(size=3)
+    _, h_t, h_p = ops.act(c, ti, p)
+    np.testing.assert_allclose(h_t, numerical_jacobian(lambda d: ops.act_value(c.perturb(ti, d), p), Z6), atol=TOL)
+    np.testing.assert_allclose(h_p, numerical_jacobian(lambda d: ops.act_value(ti, p + d), np.zeros(3)), atol=TOL)
+    inv, h = ops.inverse(c, ti)
+    np.testing.assert_allclose(
+        h, numerical_jacobian(lambda d: c.local(inv, se3.inverse(c.perturb(ti, d))), Z6), atol=TOL
+    )
+    t12, h1, h2 = ops.compose(c, ti, tj)
+    np.testing.assert_allclose(h1, numerical_jacobian(lambda d: c.local(t12, c.perturb(ti, d) @ tj), Z6), atol=TOL)
+    np.testing.assert_allclose(h2, numerical_jacobian(lambda d: c.local(t12, ti @ c.perturb(tj, d)), Z6), atol=TOL)
+    d0, m1, m2 = ops.minus(c, ti, tj)
+    np.testing.assert_allclose(c.perturb(ti, d0), tj, atol=1e-12)
+    np.testing.assert_allclose(m1, numerical_jacobian(lambda d: c.local(c.perturb(ti, d), tj), Z6), atol=TOL)
+    np.testing.assert_allclose(m2, numerical_jacobian(lambda d: c.local(ti, c.perturb(tj, d)), Z6), atol=TOL)
+    x, p_t, p_d = ops.plus(c, ti, d0)
+    np.testing.assert_allclose(
+        p_t, numerical_jacobian(lambda d: c.local(x, c.perturb(c.perturb(ti, d), d0)), Z6), atol=TOL
+    )
+    np.testing.assert_allclose(p_d, numerical_jacobian(lambda d: c.local(x, c.perturb(ti, d0 + d)), Z6), atol=TOL)
+    ta, i1, i2 = ops.interpolate(c, ti, tj, 0.3)
+    f1 = numerical_jacobian(lambda d: c.local(ta, ops.interpolate_value(c.perturb(ti, d), tj, 0.3)), Z6)
+    f2 = numerical_jacobian(lambda d: c.local(ta, ops.interpolate_value(ti, c.perturb(tj, d), 0.3)), Z6)
+    np.testing.assert_allclose(i1, f1, atol=TOL)
+    np.testing.assert_allclose(i2, f2, atol=TOL)
+    if c.name == "barfoot":  # the sheet's A(alpha, xi) itself
+        np.testing.assert_allclose(i2, se3.interp_jacobian(0.3, se3.log(tj @ se3.inverse(ti))), atol=1e-14)

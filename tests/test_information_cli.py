@@ -65,8 +65,11 @@ def test_info_describes_a_broken_graph_in_the_default_mode(broken) -> None:
     assert "all 297 positive definite" in sound.stdout
 
 
-def test_conventions_graph_takes_the_mode_too(broken) -> None:
-    run = cli("conventions", "--graph", str(broken), "--information", "isotropic", "-q")
+def test_conventions_graph_takes_the_mode_too(broken, tmp_path) -> None:
+    report = tmp_path / "r.json"
+    run = cli("conventions", "--graph", str(broken), "--information", "isotropic", "--report", str(report), "-q")
     assert run.returncode == 0, run.stderr
-    assert "exact" in run.stdout and np.isfinite(float(run.stdout.split("exact")[1].split()[1]))
+    exact = next(line for line in run.stdout.splitlines() if line.startswith("exact "))
+    cost = json.loads(report.read_text())["variants"]["exact"]["final_cost"]
+    assert np.isfinite(cost) and f"{cost:.10g}" in exact
     assert cli("conventions", "--graph", str(broken), "--information", "strict").returncode == 2

@@ -33,6 +33,14 @@ gtsam and sophus are one chart).  The SE(2) adjoint in ``[x, y, theta]`` is
 ``[[C, (t_y, -t_x)^T], [0, 1]]``; ``tangent_map_se2`` and
 ``convert_covariance_se2`` are ``M_ab`` and ``M Sigma M^T`` with it.
 
+Ceres' and g2o's parametrisations are charts too, but not SE(3) exponential ones
+(``posegraph.conventions.quaternion_charts``, in ``QUATERNION_CHARTS``; ``chart()`` finds both):
+``ceres`` (Ceres' QuaternionManifold/EigenQuaternionManifold with a Euclidean translation: the
+product group SO(3) x R^3, left rotation perturbation whose tangent is half the rotation vector)
+and ``g2o`` (VertexSE3's oplus: right, ``[t, q_vec]``).  ``tangent_map`` and the conversions take
+any chart: ``M_ab(T) = from_left_b(T) to_left_a(T)``, each chart's first-order map from the sheet's
+left perturbation.  They have no SE(2) counterpart.
+
 g2o's ``EdgeSE3`` error is ``[t, q_vec]``, the quaternion's vector part being
 about ``phi / 2``, while GTSAM, Ceres, SE-Sync and this project apply the
 file's information to the rotation vector ``phi``.  To first order
@@ -51,10 +59,16 @@ from numpy.typing import ArrayLike
 
 from ..lie import se3
 from ..lie.charts import SWAP
+from . import _ops
+from ._base import BaseChart
+from .quaternion_charts import G2O_ROTATION_SCALE, G2O_SCALING, QUATERNION_CHARTS
 
 __all__ = [
+    "BaseChart",
     "Chart",
     "CHARTS",
+    "QUATERNION_CHARTS",
+    "ALL_CHARTS",
     "ALIASES",
     "chart",
     "tangent_map",
@@ -73,9 +87,9 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class Chart:
-    """A perturbation side ('left' or 'right') and a tangent order ('rho-phi' or 'phi-rho');
-    ``order_2d``: the order of its SE(2) counterpart (see the module docstring)."""
+class Chart(BaseChart):
+    """An SE(3) exponential chart: a perturbation side ('left' or 'right') and a tangent order
+    ('rho-phi' or 'phi-rho'); ``order_2d``: the order of its SE(2) counterpart (see the module docstring)."""
 
     name: str
     side: str
@@ -101,30 +115,19 @@ class Chart:
 
     def to_sheet(self, v: ArrayLike) -> np.ndarray:
         """S v: (..., 6) in this chart's order -> the sheet's order."""
-        return np.einsum("ij,...j->...i", self.s, np.asarray(v, dtype=float))
+        return np.einsum("ij,...j->...i", self.s, _ops.array(v))
 
     def from_sheet(self, v: ArrayLike) -> np.ndarray:
         """S^T v: (..., 6) in the sheet's order -> this chart's."""
-        return np.einsum("ji,...j->...i", self.s, np.asarray(v, dtype=float))
-
-    def perturb(self, t: ArrayLike, d: ArrayLike) -> np.ndarray:
-        """The pose moved by d: exp((S d)^) T (left) or T exp((S d)^) (right); (..., 4, 4)."""
-        step = se3.exp(self.to_sheet(d))
-        return step @ t if self.side == "left" else np.asarray(t, dtype=float) @ step
-
-    def local(self, t: ArrayLike, t2: ArrayLike) -> np.ndarray:
-        """The d with perturb(T, d) = T2: S^T log(T2 T^-1) (left) or S^T log(T^-1 T2) (right); (..., 6)."""
-        t, t2 = np.asarray(t, dtype=float), np.asarray(t2, dtype=float)
-        rel = t2 @ se3.inverse(t) if self.side == "left" else se3.inverse(t) @ t2
-        return self.from_sheet(se3.log(rel))
+        return np.einsum("ji,...j->...i", self.s, _ops.array(v))
 
     def exp(self, xi: ArrayLike) -> np.ndarray:
         """exp((S xi)^) for a twist in this chart's order."""
-        return se3.exp(self.to_sheet(xi))
+        return _ops.exp(self.to_sheet(xi))
 
     def log(self, t: ArrayLike) -> np.ndarray:
         """S^T log(T): the twist in this chart's order."""
-        return self.from_sheet(se3.log(t))
+        return self.from_sheet(_ops.log(t))
 
     def exp_jacobian(self, xi: ArrayLike) -> np.ndarray:
         """exp((xi + dxi)) = perturb(exp(xi), J dxi): S^T J(+-S xi) S, (..., 6, 6)."""
@@ -142,6 +145,16 @@ class Chart:
         """Ad(T) in this chart's order: S^T Ad(T) S."""
         return self.s.T @ se3.adjoint(t) @ self.s
 
+    def from_left(self, t: ArrayLike) -> np.ndarray:
+        """S^T Ad(T)^-s: the sheet's left perturbation of T in this chart, (..., 6, 6)."""
+        t = np.asarray(t, dtype=float)
+        return self.s.T @ _ad_power(t, -1 if self.side == "right" else 0)
+
+    def to_left(self, t: ArrayLike) -> np.ndarray:
+        """Ad(T)^s S: this chart's perturbation of T as the sheet's left one, (..., 6, 6)."""
+        t = np.asarray(t, dtype=float)
+        return _ad_power(t, 1 if self.side == "right" else 0) @ self.s
+
 
 CHARTS: dict[str, Chart] = {
     c.name: c
@@ -153,16 +166,26 @@ CHARTS: dict[str, Chart] = {
     )
 }
 _ROTATION_FIRST_2D = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])  # [theta, x, y] -> [x, y, theta]
-ALIASES = {"manif": "sophus", "jaxlie": "sophus", "left": "barfoot", "right": "sophus", "posegraph": "barfoot"}
+"""The SE(3) exponential charts (they have SE(2) counterparts)."""
+ALL_CHARTS: dict[str, BaseChart] = {**CHARTS, **QUATERNION_CHARTS}
+"""Every chart: the exponential ones, then Ceres' and g2o's."""
+ALIASES = {
+    "manif": "sophus",
+    "jaxlie": "sophus",
+    "left": "barfoot",
+    "right": "sophus",
+    "posegraph": "barfoot",
+    "ceres-eigen": "ceres",
+}
 
 
-def chart(name: str) -> Chart:
-    """A chart by name (barfoot, gtsam, sophus, left-rot; manif and jaxlie are sophus)."""
+def chart(name: str) -> BaseChart:
+    """A chart by name (barfoot, gtsam, sophus, left-rot, ceres, g2o; manif and jaxlie are sophus)."""
     key = ALIASES.get(name.lower(), name.lower())
-    if key not in CHARTS:
-        known = ", ".join(list(CHARTS) + list(ALIASES))
+    if key not in ALL_CHARTS:
+        known = ", ".join(list(ALL_CHARTS) + list(ALIASES))
         raise ValueError(f"unknown chart {name!r}: expected one of {known}")
-    return CHARTS[key]
+    return ALL_CHARTS[key]
 
 
 def _ad_power(t: np.ndarray, power: int) -> np.ndarray:
@@ -171,50 +194,47 @@ def _ad_power(t: np.ndarray, power: int) -> np.ndarray:
     return se3.adjoint(t) if power > 0 else se3.adjoint(se3.inverse(t))
 
 
-def tangent_map(a: Chart, b: Chart, t: ArrayLike) -> np.ndarray:
-    """M_ab(T) = S_b^T Ad(T)^(-s_b) Ad(T)^(s_a) S_a: d_b = M_ab d_a at the pose T, (..., 6, 6)."""
+def tangent_map(a: BaseChart, b: BaseChart, t: ArrayLike) -> np.ndarray:
+    """M_ab(T): d_b = M_ab d_a at the pose T, (..., 6, 6), to first order in d.
+
+    Exponential charts: S_b^T Ad(T)^(-s_b) Ad(T)^(s_a) S_a (exact); any other pair:
+    from_left_b(T) to_left_a(T)."""
     t = np.asarray(t, dtype=float)
+    if not (isinstance(a, Chart) and isinstance(b, Chart)):
+        return b.from_left(t) @ a.to_left(t)
     s_a = 1 if a.side == "right" else 0
     s_b = 1 if b.side == "right" else 0
     return b.s.T @ _ad_power(t, s_a - s_b) @ a.s
 
 
-def convert_vector(d: ArrayLike, a: Chart, b: Chart, t: ArrayLike) -> np.ndarray:
+def convert_vector(d: ArrayLike, a: BaseChart, b: BaseChart, t: ArrayLike) -> np.ndarray:
     """A perturbation d (..., 6) of T in chart a, in chart b."""
     return np.einsum("...ij,...j->...i", tangent_map(a, b, t), np.asarray(d, dtype=float))
 
 
-def convert_covariance(sigma: ArrayLike, a: Chart, b: Chart, t: ArrayLike) -> np.ndarray:
+def convert_covariance(sigma: ArrayLike, a: BaseChart, b: BaseChart, t: ArrayLike) -> np.ndarray:
     """M Sigma M^T (..., 6, 6): the covariance of a perturbation of T, from chart a to b."""
     m = tangent_map(a, b, t)
     return m @ np.asarray(sigma, dtype=float) @ np.swapaxes(m, -1, -2)
 
 
-def convert_information(omega: ArrayLike, a: Chart, b: Chart, t: ArrayLike) -> np.ndarray:
+def convert_information(omega: ArrayLike, a: BaseChart, b: BaseChart, t: ArrayLike) -> np.ndarray:
     """M^-T Omega M^-1 (..., 6, 6): the information of a perturbation of T, from chart a to b."""
     m_inv = tangent_map(b, a, t)  # M_ab^-1 = M_ba
     return np.swapaxes(m_inv, -1, -2) @ np.asarray(omega, dtype=float) @ m_inv
 
 
-def convert_jacobian(h: ArrayLike, a: Chart, b: Chart, t: ArrayLike) -> np.ndarray:
+def convert_jacobian(h: ArrayLike, a: BaseChart, b: BaseChart, t: ArrayLike) -> np.ndarray:
     """H_b = H_a M_ab^-1 = H_a M_ba: a Jacobian (..., r, 6) with respect to the pose T, from chart a to b."""
     return np.asarray(h, dtype=float) @ tangent_map(b, a, t)
 
 
 def between_jacobians(
-    c: Chart, ti: ArrayLike, tj: ArrayLike, z: ArrayLike
+    c: BaseChart, ti: ArrayLike, tj: ArrayLike, z: ArrayLike
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(e, H_i, H_j) of the between error e = log(Z^-1 T_i^-1 T_j), all in chart c's coordinates.
-
-    The error vector is in c's order (``S^T e``); H is with respect to c's perturbation of each pose.
-    """
-    ti, tj, z = (np.asarray(x, dtype=float) for x in (ti, tj, z))
-    m = se3.inverse(ti @ z)
-    e = se3.log(m @ tj)
-    hj = se3.left_jacobian_inv(e) @ se3.adjoint(m)  # sheet: left chart, [rho, phi]
-    sheet = CHARTS["barfoot"]
-    rows = c.s.T
-    return c.from_sheet(e), rows @ convert_jacobian(-hj, sheet, c, ti), rows @ convert_jacobian(hj, sheet, c, tj)
+    """(e, H_i, H_j) of chart c's between error (exponential charts and g2o: log_c(Z^-1 T_i^-1 T_j);
+    Ceres: its pose-graph example's residual), H with respect to c's perturbation of each pose."""
+    return c.between_jacobians(ti, tj, z)
 
 
 def adjoint_se2(t: ArrayLike) -> np.ndarray:
@@ -230,6 +250,9 @@ def adjoint_se2(t: ArrayLike) -> np.ndarray:
 
 def tangent_map_se2(a: Chart, b: Chart, t: ArrayLike) -> np.ndarray:
     """The SE(2) M_ab(T) = S2_b^T Ad(T)^(s_a - s_b) S2_a (..., 3, 3) at poses T (..., 3, 3)."""
+    for c in (a, b):
+        if not isinstance(c, Chart):
+            raise ValueError(f"chart {c.name} has no SE(2) counterpart")
     t = np.asarray(t, dtype=float)
     power = (a.side == "right") - (b.side == "right")
     if power == 0:
@@ -254,9 +277,7 @@ def _inverse_se2(t: np.ndarray) -> np.ndarray:
     return out
 
 
-G2O_ROTATION_SCALE = 0.5
-"""g2o's rotation error (quaternion vector part) is about 1/2 of the rotation vector."""
-_D = np.diag([1.0, 1.0, 1.0, G2O_ROTATION_SCALE, G2O_ROTATION_SCALE, G2O_ROTATION_SCALE])
+_D = G2O_SCALING
 
 
 def information_g2o_to_phi(omega_g2o: ArrayLike) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""Numerical derivatives, the judge of every analytic Jacobian (numpy only)."""
+"""Numerical derivatives, the judge of every analytic Jacobian (numpy only): central differences, and
+the complex step for functions that take complex input."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["NUMERICAL_STEP", "numerical_jacobian"]
+__all__ = ["NUMERICAL_STEP", "numerical_jacobian", "COMPLEX_STEP", "complex_step_jacobian"]
 
 NUMERICAL_STEP = 1e-4
 
@@ -31,4 +32,35 @@ def numerical_jacobian(
             cols.append((f(x - 2 * d) - 8 * f(x - d) + 8 * f(x + d) - f(x + 2 * d)) / (12 * h))
         else:
             cols.append((f(x + d) - f(x - d)) / (2 * h))
+    return np.stack(cols, axis=-1)
+
+
+COMPLEX_STEP = 1e-30
+
+
+def complex_step_jacobian(
+    f: Callable[[np.ndarray], np.ndarray], x: np.ndarray, h: float = COMPLEX_STEP, batched: bool = False
+) -> np.ndarray:
+    """The complex-step derivative Im f(x + i h e_k) / h of f: (n,) -> (...) at a real x, as (..., n).
+
+    No difference is taken, so nothing cancels: for f analytic near x (every operation on complex
+    values, branches on real parts, as ``posegraph.lie.complex_step``) the result is exact to float64
+    rounding of f's derivative, whatever h (truncation O(h^2)).  ``batched``: f takes the n points at
+    once, as (n, n) -> (n, ...), one call.  Raises TypeError if f drops the imaginary part (a
+    float-only f: use ``numerical_jacobian``).
+    """
+    x = np.asarray(x, dtype=float)
+    if batched:
+        ys = np.asarray(f(x.ravel()[None, :] + 1j * h * np.eye(x.size)))
+        if not np.iscomplexobj(ys):
+            raise TypeError("f returned a real array for a complex input: complex step does not apply")
+        return np.moveaxis(ys.imag / h, 0, -1)
+    cols = []
+    for k in range(x.size):
+        d = np.zeros(x.shape, dtype=complex)
+        d.flat[k] = 1j * h
+        y = np.asarray(f(x + d))
+        if not np.iscomplexobj(y):
+            raise TypeError("f returned a real array for a complex input: complex step does not apply")
+        cols.append(y.imag / h)
     return np.stack(cols, axis=-1)
