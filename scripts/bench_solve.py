@@ -16,17 +16,28 @@ maximum resident set size, belongs to that run alone); times are medians of
    file's guess (target: at most 1/5).
 4. The gtsam backend's overhead over calling GTSAM directly on the same graph
    with the same settings (target: under 5%).
+5. Whole processes (``--whole``), what a user runs: ``posegraph optimize X -o out.g2o -q``
+   against the few lines of GTSAM they would write instead (``readG2o``, a prior on the
+   first pose, ``LevenbergMarquardtOptimizer`` with default parameters, ``writeG2o``;
+   ``GTSAM_SCRIPT``), and for 3D graphs the same with GTSAM's chordal start
+   (``InitializePose3``) before it; A and B in turn, ``--repeat`` pairs, CPU time
+   (user + system) and peak memory of each child from the kernel's accounting
+   (``os.wait4``); medians of the pairwise ratios, and the cost each reaches.
 
-    python scripts/bench_solve.py [--repeat R] [--datasets a,b] [--skip-custom]
+    python scripts/bench_solve.py [--repeat R] [--datasets a,b] [--skip-custom] [--whole] [--only-whole]
 """
 
 from __future__ import annotations
 
 import argparse
+import gzip
 import json
+import os
 import subprocess
 import sys
+import tempfile
 import textwrap
+from pathlib import Path
 
 import numpy as np
 
@@ -88,6 +99,83 @@ CHILD = textwrap.dedent(
 )
 
 
+GTSAM_SCRIPT = textwrap.dedent(
+    """
+    import sys
+    import gtsam
+    import numpy as np
+    path, out, dim, chordal = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4] == "1"
+    graph, initial = gtsam.readG2o(path, dim == 3)
+    if dim == 3:
+        prior = gtsam.PriorFactorPose3(0, initial.atPose3(0), gtsam.noiseModel.Unit.Create(6))
+    else:
+        prior = gtsam.PriorFactorPose2(0, initial.atPose2(0), gtsam.noiseModel.Unit.Create(3))
+    graph.add(prior)
+    if chordal:
+        initial = gtsam.InitializePose3.initialize(graph)
+    result = gtsam.LevenbergMarquardtOptimizer(graph, initial, gtsam.LevenbergMarquardtParams()).optimize()
+    gtsam.writeG2o(graph, result, out)
+    print(graph.error(result))
+    """
+)
+
+
+def timed(argv: list[str]) -> tuple[float, float, str]:
+    """(CPU seconds, peak MiB, stdout) of one child process, from the kernel's accounting of it."""
+    with tempfile.TemporaryFile() as out:
+        proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.DEVNULL)
+        _, status, usage = os.wait4(proc.pid, 0)
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        if proc.returncode != 0:
+            raise SystemExit(f"{' '.join(argv)} exited {proc.returncode}")
+        out.seek(0)
+        text = out.read().decode()
+    return usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024.0, text
+
+
+def whole_process(names: list[str], info: dict, repeat: int) -> None:
+    """Section 5: ``posegraph optimize`` against the GTSAM script, whole processes, A and B in turn."""
+    print("5. whole processes: posegraph optimize X -o out.g2o -q against the GTSAM script (median of pairs)")
+    print(
+        f"{'dataset':<15} {'pg cpu s':>8} {'gt cpu s':>8} {'cpu ratio':>9} {'pg MiB':>7} {'gt MiB':>7} "
+        f"{'mem ratio':>9} {'pg cost':>14} {'gtsam cost':>14} {'chordal+LM cpu':>14} {'ratio':>6} {'cost':>14}"
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        script = Path(tmp) / "gtsam_lm.py"
+        script.write_text(GTSAM_SCRIPT)
+        for n in names:
+            path = Path(tmp) / f"{n}.g2o"
+            path.write_bytes(gzip.decompress(info[n].path.read_bytes()))
+            dim = str(info[n].dim)
+            ours = [sys.executable, "-m", "posegraph", "optimize", str(path), "-o", str(Path(tmp) / "a.g2o"), "-q"]
+            theirs = [sys.executable, str(script), str(path), str(Path(tmp) / "b.g2o"), dim, "0"]
+            chordal = [sys.executable, str(script), str(path), str(Path(tmp) / "c.g2o"), dim, "1"]
+            rows = {"a": [], "b": [], "c": []}
+            for _ in range(repeat):
+                rows["a"].append(timed(ours))
+                rows["b"].append(timed(theirs))
+                if info[n].dim == 3:
+                    rows["c"].append(timed(chordal))
+            cpu = {k: [r[0] for r in v] for k, v in rows.items()}
+            mib = {k: [r[1] for r in v] for k, v in rows.items()}
+            pg_cost = float(rows["a"][-1][2].split("\n")[2].split()[4])
+            gt_cost = float(rows["b"][-1][2].split()[-1])
+            cpu_ratio = np.median(np.array(cpu["a"]) / np.array(cpu["b"]))
+            mem_ratio = np.median(mib["a"]) / np.median(mib["b"])
+            line = (
+                f"{n:<15} {np.median(cpu['a']):8.2f} {np.median(cpu['b']):8.2f} {cpu_ratio:9.2f} "
+                f"{np.median(mib['a']):7.0f} {np.median(mib['b']):7.0f} {mem_ratio:9.2f} "
+                f"{pg_cost:14.7f} {gt_cost:14.7f}"
+            )
+            if rows["c"]:
+                c_ratio = np.median(np.array(cpu["a"]) / np.array(cpu["c"]))
+                c_cost = float(rows["c"][-1][2].split()[-1])
+                line += f" {np.median(cpu['c']):14.2f} {c_ratio:6.2f} {c_cost:14.7f}"
+            print(line, flush=True)
+    print("targets: cpu ratio <= 1.0 (<= 1.1 under 2,000 poses), memory ratio <= 1.2; where GTSAM from the file ends")
+    print("above posegraph's cost: posegraph faster than GTSAM's chordal start + LM, at the lower cost\n")
+
+
 def run(job: dict, repeat: int = 1) -> dict:
     """Run one job ``repeat`` times in child processes; the median time, the last run's other figures."""
     runs = []
@@ -109,9 +197,15 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3, help="runs per timed figure (median); default 3")
     parser.add_argument("--datasets", default="", help="comma-separated names (default: all bundled)")
     parser.add_argument("--skip-custom", action="store_true", help="leave out the slow gtsam-custom runs")
+    parser.add_argument("--whole", action="store_true", help="add section 5 (whole processes against GTSAM)")
+    parser.add_argument("--only-whole", action="store_true", help="run section 5 only")
     args = parser.parse_args()
     names = [n for n in args.datasets.split(",") if n] or list(datasets.DATASETS)
     info = {n: datasets.info(n) for n in names}
+    if args.whole or args.only_whole:
+        whole_process(names, info, args.repeat)
+    if args.only_whole:
+        return
 
     print("1. defaults: posegraph.solve(graph), auto initialisation")
     print(

@@ -217,13 +217,20 @@ def test_refusals_name_the_parameter():
 
 
 def test_edge_r2_2d_is_gtsams_error():
+    """2D: 2 x GTSAM's BetweenFactorPose2 error, where the edge's angle is not small (below, GTSAM's Pose2
+    Logmap cancels; posegraph's is the accurate one, see test_solve's test_se2_log_is_accurate_at_every_angle)."""
+    from posegraph.bridge import to_gtsam
     from posegraph.io import datasets
-    from posegraph.optimizer.problem import edge_costs
 
     from helpers import quiet
 
     g = quiet(datasets.load, "intel")
-    np.testing.assert_allclose(edge_r2(g), 2 * edge_costs(g), rtol=1e-9, atol=1e-12)
+    edges, values = to_gtsam(g)
+    want = 2 * np.array([edges.at(k).error(values) for k in range(edges.size())])
+    rel = np.linalg.inv(g.poses[g.edge_i] @ g.measured) @ g.poses[g.edge_j]
+    large = np.abs(np.arctan2(rel[:, 1, 0], rel[:, 0, 0])) > 1e-2
+    assert large.sum() > 100
+    np.testing.assert_allclose(edge_r2(g)[large], want[large], rtol=1e-12, atol=1e-14)
 
 
 # -- the command line -------------------------------------------------------------------------------

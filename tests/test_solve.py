@@ -509,3 +509,53 @@ def test_the_auto_note_and_the_result_report_one_file_cost():
     r = solve(at_optimum)
     assert r.init == "file" and f"auto: the file's start (cost {r.file_cost:.6g})" in r.notes[-1]
     assert r.file_cost == graph_cost(at_optimum)  # the very number of the note, evaluated once
+
+
+def test_se2_log_is_accurate_at_every_angle():
+    """The SE(2) log against 40-digit arithmetic, tiny angles included (where GTSAM's Pose2::Logmap cancels)."""
+    import mpmath as mp
+
+    from posegraph.lie.rotations import se2_log
+
+    mp.mp.dps = 40
+    rng = np.random.default_rng(0)
+    angles = np.array([0.0, 1e-12, -1e-9, 1e-7, 3e-5, 9.99e-5, 1.001e-4, 1e-3, 0.1, 1.0, 3.0, -2.5, np.pi - 1e-9])
+    t = np.zeros((angles.size, 3, 3))
+    t[:, 0, 0] = t[:, 1, 1] = np.cos(angles)
+    t[:, 1, 0], t[:, 0, 1] = np.sin(angles), -np.sin(angles)
+    t[:, :2, 2], t[:, 2, 2] = rng.normal(0, 3, (angles.size, 2)), 1.0
+    got = se2_log(t)
+    for k in range(angles.size):
+        w = mp.atan2(mp.mpf(t[k, 1, 0]), mp.mpf(t[k, 0, 0]))
+        a = (w / 2) * mp.cot(w / 2) if w != 0 else mp.mpf(1)
+        x, y = mp.mpf(t[k, 0, 2]), mp.mpf(t[k, 1, 2])
+        want = [a * x + w / 2 * y, -w / 2 * x + a * y, w]
+        for c in range(3):
+            assert abs(float(got[k, c] - want[c])) <= 4e-16 * max(1.0, abs(float(want[c]))), (angles[k], c)
+
+
+@pytest.mark.parametrize("loss", [None, "huber", "cauchy"])
+def test_2d_costs_are_gtsams(loss):
+    """graph_cost and edge_costs of a 2D graph (numpy) equal GTSAM's Pose2 between factors' errors: to 1e-12
+    where the edge's angle is not small, and to GTSAM's own rounding where it is (its Logmap's ``R^T t - t``
+    cancels near a zero angle: intel has edges at 1e-8 rad)."""
+    from factors.loss import Cauchy, Huber
+    from posegraph.bridge import to_gtsam
+    from posegraph.io import datasets
+    from posegraph.optimizer.problem import edge_costs
+
+    graph = datasets.load("intel")
+    rng = np.random.default_rng(3)
+    moved = graph.poses.copy()
+    moved[:, :2, 2] += rng.normal(0, 0.3, (graph.num_vertices, 2))
+    graph = graph.with_poses(moved)
+    robust = {None: None, "huber": Huber(1.0), "cauchy": Cauchy(1.0)}[loss]
+    edges, values = to_gtsam(graph, loss=robust)
+    want = np.array([edges.at(k).error(values) for k in range(edges.size())])
+    got = edge_costs(graph, loss=robust)
+    rel = np.linalg.inv(graph.poses[graph.edge_i] @ graph.measured) @ graph.poses[graph.edge_j]
+    large = np.abs(np.arctan2(rel[:, 1, 0], rel[:, 0, 0])) > 1e-2
+    assert large.sum() > 100
+    np.testing.assert_allclose(got[large], want[large], rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(got, want, rtol=1e-6)
+    assert graph_cost(graph, loss=robust) == pytest.approx(float(edges.error(values)), rel=1e-8)

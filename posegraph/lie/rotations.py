@@ -25,6 +25,7 @@ __all__ = [
     "nearest_rotation",
     "se2_to_matrix",
     "matrix_to_se2",
+    "se2_log",
 ]
 
 
@@ -185,3 +186,19 @@ def homogeneous_inverse(t: np.ndarray) -> np.ndarray:
     d = t.shape[-1] - 1
     ct = np.swapaxes(t[..., :d, :d], -1, -2)
     return homogeneous(ct, -np.einsum("...ij,...j->...i", ct, t[..., :d, d]))
+
+
+def se2_log(t: np.ndarray) -> np.ndarray:
+    """The SE(2) logarithm of homogeneous matrices (m, 3, 3) in GTSAM's ``Pose2::Logmap`` order, [v_x, v_y,
+    theta] (m, 3): ``v = [[a, b], [-b, a]] t`` with ``a = (theta/2) cot(theta/2)``, ``b = theta/2``.
+
+    The same map as GTSAM's, written without its ``R^T t - t``, which cancels near a zero angle (GTSAM's loses
+    about ``1e-16 / |theta|`` relative there: 1e-8 at 1e-8 rad); ``a`` from its series below 1e-4 rad."""
+    w = np.arctan2(t[:, 1, 0], t[:, 0, 0])
+    half = 0.5 * w
+    small = np.abs(w) < 1e-4
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = np.where(small, 1.0 - w * w / 12.0 - w**4 / 720.0, half / np.tan(np.where(small, 1.0, half)))
+    p = t[:, :2, 2]
+    v = np.stack([a * p[:, 0] + half * p[:, 1], -half * p[:, 0] + a * p[:, 1]], axis=1)
+    return np.concatenate([v, w[:, None]], axis=1)

@@ -56,6 +56,7 @@ import numpy as np
 from factors import BetweenFactors, FactorSet
 
 from .params import LMParams
+from .problem import edge_r2
 from .result import Iteration, ProgressCallback, Rejection, Result
 
 __all__ = [
@@ -70,6 +71,7 @@ __all__ = [
     "tls_costs",
     "readmit",
     "run",
+    "edge_r2",
 ]
 
 KNOWN_INLIERS = ("odometry", "none")
@@ -347,30 +349,3 @@ def _termination(gnc: GncParams, weights: np.ndarray, result: Result, prev_cost:
     if count >= gnc.max_iterations:
         return "max iterations"
     return None
-
-
-def edge_r2(graph, poses: np.ndarray | None = None) -> np.ndarray:
-    """Squared whitened residuals ``e^T Omega e`` (m,) of the graph's edges at ``poses`` (default the graph's);
-    3D the sheet's between residual, 2D GTSAM's ``Pose2`` between error (``Logmap(Z^-1 T_i^-1 T_j)``)."""
-    from .problem import between_factors
-
-    poses = graph.poses if poses is None else np.asarray(poses, dtype=float)
-    if graph.dim == 3:
-        e = between_factors(graph).residuals(poses)
-    else:
-        e = _se2_log(np.linalg.inv(poses[graph.edge_i] @ graph.measured) @ poses[graph.edge_j])
-    return np.einsum("mi,mij,mj->m", e, graph.information, e)
-
-
-def _se2_log(t: np.ndarray) -> np.ndarray:
-    """GTSAM's ``Pose2::Logmap`` of homogeneous SE(2) matrices (m, 3, 3): [v_x, v_y, theta] (m, 3)."""
-    c, s = t[:, 0, 0], t[:, 1, 0]
-    w = np.arctan2(s, c)
-    p = t[:, :2, 2]
-    unrotated = np.stack([c * p[:, 0] + s * p[:, 1], -s * p[:, 0] + c * p[:, 1]], axis=1) - p
-    q = np.stack([-unrotated[:, 1], unrotated[:, 0]], axis=1)  # R(pi/2) (R^T t - t)
-    det = (c - 1.0) ** 2 + s * s
-    small = np.abs(w) < 1e-10
-    with np.errstate(divide="ignore", invalid="ignore"):
-        v = np.where(small[:, None], p, (w / np.where(small, 1.0, det))[:, None] * q)
-    return np.concatenate([v, w[:, None]], axis=1)

@@ -16,8 +16,9 @@ from factors import BetweenFactors, FactorSet
 from factors.loss import RobustLoss
 from posegraph.errors import InputError
 from posegraph.graph import PoseGraph
+from posegraph.lie.rotations import se2_log
 
-__all__ = ["between_factors", "graph_cost", "edge_costs", "cost_error"]
+__all__ = ["between_factors", "edge_r2", "graph_cost", "edge_costs", "cost_error"]
 
 
 def between_factors(graph: PoseGraph, loss: RobustLoss | None = None) -> BetweenFactors:
@@ -25,6 +26,17 @@ def between_factors(graph: PoseGraph, loss: RobustLoss | None = None) -> Between
     return BetweenFactors(
         i=graph.edge_i, j=graph.edge_j, measured=graph.measured, sqrt_information=graph.sqrt_information(), loss=loss
     )
+
+
+def edge_r2(graph, poses: np.ndarray | None = None) -> np.ndarray:
+    """Squared whitened residuals ``e^T Omega e`` (m,) of the graph's edges at ``poses`` (default the graph's);
+    3D the sheet's between residual, 2D GTSAM's ``Pose2`` between error (``Logmap(Z^-1 T_i^-1 T_j)``)."""
+    poses = graph.poses if poses is None else np.asarray(poses, dtype=float)
+    if graph.dim == 3:
+        e = between_factors(graph).residuals(poses)
+    else:
+        e = se2_log(np.linalg.inv(poses[graph.edge_i] @ graph.measured) @ poses[graph.edge_j])
+    return np.einsum("mi,mij,mj->m", e, graph.information, e)
 
 
 def graph_cost(
@@ -37,10 +49,7 @@ def graph_cost(
     poses = graph.poses if poses is None else poses
     if graph.dim == 3:
         return between_factors(graph, loss).cost(poses) + float(sum(f.cost(poses) for f in factors))
-    from posegraph.bridge import to_gtsam
-
-    edges, values = to_gtsam(graph.with_poses(poses), loss=loss)
-    return float(edges.error(values))
+    return float(np.sum(edge_costs(graph, poses, loss)))
 
 
 def edge_costs(graph: PoseGraph, poses: np.ndarray | None = None, loss: RobustLoss | None = None) -> np.ndarray:
@@ -49,10 +58,8 @@ def edge_costs(graph: PoseGraph, poses: np.ndarray | None = None, loss: RobustLo
     with np.errstate(all="ignore"):
         if graph.dim == 3:
             return between_factors(graph, loss).costs(poses)
-        from posegraph.bridge import to_gtsam
-
-        edges, values = to_gtsam(graph.with_poses(poses), loss=loss)
-        return np.array([edges.at(k).error(values) for k in range(edges.size())])
+        r2 = edge_r2(graph, poses)  # GTSAM's Pose2 between error, in numpy
+        return 0.5 * r2 if loss is None else loss.loss(np.sqrt(r2))
 
 
 def cost_error(
