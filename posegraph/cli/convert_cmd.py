@@ -7,7 +7,7 @@ import os
 import warnings
 
 from .common import EXIT_OK, UsageError, add_force, check_files, outputs, say, show_outputs, usage_errors
-from .trajectory_args import add_duplicates
+from .trajectory_args import add_duplicates, add_timestamps
 
 __all__ = ["HELP", "DESCRIPTION", "add_arguments", "run"]
 
@@ -43,15 +43,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         choices=FORMATS,
         help="the output's format (default: from its extension: .tum, .kitti, .csv or .euroc, .g2o)",
     )
-    p.add_argument(
-        "--timestamps",
-        metavar="FILE",
-        help="times of a KITTI or g2o input, seconds, one a line (default: the index / --rate)",
-    )
-    p.add_argument(
-        "--out-timestamps",
-        metavar="FILE",
-        help="also write the times there, one a line in seconds (for KITTI or g2o output, which hold none; "
+    add_timestamps(
+        p,
+        "also write the times there, one a line in seconds (for KITTI or g2o output, which hold none; "
         "--timestamps reads it)",
     )
     p.add_argument(

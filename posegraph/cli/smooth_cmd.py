@@ -27,6 +27,7 @@ from .trajectory_args import (
     add_ground_truth,
     add_plot_mode,
     add_rate,
+    add_timestamps,
     check_metric_settings,
     check_overlap,
     check_plot_mode,
@@ -68,15 +69,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", help="where to write the smoothed trajectory ('.gz' compresses)")
     p.add_argument("--format", choices=FORMATS, help="the input's format (default: from the extension and content)")
     p.add_argument("--out-format", choices=FORMATS, help="the output's format (default: the input's)")
-    p.add_argument(
-        "--timestamps",
-        metavar="FILE",
-        help="times of a KITTI or g2o input, seconds, one a line (default: the index / --rate)",
-    )
-    p.add_argument(
-        "--out-timestamps",
-        metavar="FILE",
-        help="also write the output's times there (for KITTI or g2o output; needed with --resample-dt)",
+    add_timestamps(
+        p,
+        "also write the output's times there (for KITTI or g2o output; needed with --resample-dt)",
     )
     add_rate(p)
     kf = p.add_mutually_exclusive_group()

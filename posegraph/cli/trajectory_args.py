@@ -14,6 +14,7 @@ from .common import UsageError, flag_names, usage_errors
 __all__ = [
     "METRIC_FLAGS",
     "add_rate",
+    "add_timestamps",
     "add_duplicates",
     "add_ground_truth",
     "add_comparison",
@@ -45,6 +46,16 @@ def add_rate(p: argparse.ArgumentParser) -> None:
         metavar="HZ",
         help="for KITTI or g2o without a timestamps file: pose i is at i / HZ seconds (default 10)",
     )
+
+
+def add_timestamps(p: argparse.ArgumentParser, out_help: str) -> None:
+    """--timestamps (the input's times, for formats without them) and --out-timestamps (``out_help``)."""
+    p.add_argument(
+        "--timestamps",
+        metavar="FILE",
+        help="times of a KITTI or g2o input, seconds, one a line (default: the index / --rate)",
+    )
+    p.add_argument("--out-timestamps", metavar="FILE", help=out_help)
 
 
 def add_duplicates(p: argparse.ArgumentParser, where: str) -> None:
