@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from .common import EXIT_OK, UsageError, add_force, check_files, outputs, say, show_outputs
 from .trajectory_args import (
@@ -50,8 +50,7 @@ STATS = ("rmse", "mean", "median", "std", "min", "max")  # the columns of each e
 _UNITS = {"frames": ("frame", "frames"), "seconds": ("s", "s"), "meters": ("m", "m")}
 
 
-@dataclass(frozen=True)
-class _Run:
+class _Run(NamedTuple):
     """One estimate: its label, the path given, the trajectory read, its errors."""
 
     label: str
