@@ -281,8 +281,11 @@ def test_nothing_is_written_when_a_later_input_fails(files, tmp_path):
 @pytest.mark.parametrize(
     ("flags", "named"),
     [
-        (["--align", "se3", "--align-origin"], "--align-origin"),
-        (["--rpe-unit", "frames", "--rpe-delta", "1.5"], "--rpe-delta"),
+        (["--align", "se3", "--align-origin"], "--align-origin cannot be used with --align 'se3'"),
+        (
+            ["--rpe-unit", "frames", "--rpe-delta", "1.5"],
+            "--rpe-delta must be a whole number of frames (>= 1) for --rpe-unit 'frames'",
+        ),
         (["--n-to-align", "5"], "--n-to-align"),
         (["--align", "sim3", "--n-to-align", "2"], "--n-to-align"),
         (["--t-max-diff", "0"], "--t-max-diff"),

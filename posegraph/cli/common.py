@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import re
 import stat
 import sys
 import warnings
@@ -152,7 +153,8 @@ def usage_errors(flags: str | Mapping[str, str], source: str | None = None) -> I
 
     ``flags``: the flag the call depends on (put in front of the message), or a map from the library's
     parameter names to flags (a message starting with a parameter's name starts with its flag instead;
-    the library's messages name the parameter first).  ``source``: the input the call works on, put in
+    the library's messages name the parameter first; another parameter named with its value, ``name
+    'value'``, is named by its flag too).  ``source``: the input the call works on, put in
     front of a message that names neither a flag nor a file.
     """
     try:
@@ -162,10 +164,14 @@ def usage_errors(flags: str | Mapping[str, str], source: str | None = None) -> I
         if isinstance(flags, str):
             raise UsageError(f"{flags}: {text}") from None
         name, sep, rest = text.partition(" ")
+        for other, flag in flags.items():  # another parameter named with its value: by its flag too
+            rest = re.sub(rf"(?<![\w-]){re.escape(other)}(?= ')", flag, rest)
         if sep and name in flags:
             text = f"{flags[name]} {rest}"
-        elif source and not text.startswith(source):
-            text = f"{source}: {text}"
+        else:
+            text = f"{name}{sep}{rest}"
+            if source and not text.startswith(source):
+                text = f"{source}: {text}"
         raise UsageError(text) from None
 
 
