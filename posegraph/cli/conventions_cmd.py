@@ -10,6 +10,7 @@ normalised).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from .common import (
@@ -349,7 +350,9 @@ def _graph_report(args: argparse.Namespace) -> int:
             from ..plots.variants import plot_variants
 
             with out.writing(0) as plot:
-                plot_variants(plot, comparison, title=f"{graph.source}: conventions, start {comparison.init}")
+                plot_variants(
+                    plot, comparison, title=f"{os.path.basename(graph.source)}: conventions, start {comparison.init}"
+                )
         if args.report:
             out.write(1, json_bytes({"graph": args.graph, **comparison.to_dict()}))
     return EXIT_OK

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -259,7 +260,7 @@ def _write(args: argparse.Namespace, graph, result, cov=None) -> None:
                     graph.poses,
                     result.poses,
                     [h.cost for h in result.history],
-                    title=f"{graph.source}: {result.backend}, init {result.init}",
+                    title=f"{os.path.basename(graph.source)}: {result.backend}, init {result.init}",
                     edges=(graph.edge_i, graph.edge_j),
                     file_cost=result.file_cost,
                     rejected=None if result.robust is None else result.robust.rejected,

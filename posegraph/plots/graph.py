@@ -9,7 +9,7 @@ import numpy as np
 
 from .figure import equal_3d, figure, positions, save
 
-__all__ = ["plot_optimization", "plot_cost_curves", "cost_limits"]
+__all__ = ["plot_optimization", "plot_cost_curves", "draw_cost_curves", "cost_limits"]
 
 
 def plot_optimization(
@@ -144,6 +144,24 @@ def _draw_edges(ax, pa: np.ndarray, edges: tuple[np.ndarray, np.ndarray], reject
         ax.add_collection(LineCollection(segs, colors="magenta", linewidths=0.6, alpha=0.8, label=label))
 
 
+def draw_cost_curves(ax, curves: dict[str, Sequence[float]], labels: dict[str, str] | None = None) -> None:
+    """Cost per iteration of several runs on ``ax``, one line and marker each, on a log scale; the legend
+    labels are ``labels`` or ``name (iterations, final cost)``."""
+    from matplotlib.ticker import MaxNLocator
+
+    markers = "osd^v<>PX"
+    for k, (name, costs) in enumerate(curves.items()):
+        c = np.asarray(costs, dtype=float)
+        label = labels[name] if labels else f"{name} ({c.size - 1} it, {c[-1]:.10g})"
+        tiny = np.maximum(c, np.finfo(float).tiny)
+        ax.semilogy(np.arange(c.size), tiny, marker=markers[k % len(markers)], ms=4, lw=1.2, label=label)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("cost (log scale)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(loc="best", fontsize=8 if labels is None else 7)
+
+
 def plot_cost_curves(path: str | os.PathLike, curves: dict[str, Sequence[float]], title: str = "") -> None:
     """Cost per iteration of several runs, one line each, on a log scale (left) and as the excess
     over the lowest final cost, also on a log scale (right), as one PNG written atomically."""
@@ -152,24 +170,16 @@ def plot_cost_curves(path: str | os.PathLike, curves: dict[str, Sequence[float]]
 
     best = min(float(np.asarray(c, dtype=float)[-1]) for c in curves.values())
     axes = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
-    markers = "osd^v<>"
+    draw_cost_curves(axes[0], curves)
+    markers = "osd^v<>PX"
     for k, (name, costs) in enumerate(curves.items()):
         c = np.asarray(costs, dtype=float)
-        style = dict(marker=markers[k % len(markers)], ms=4, lw=1.2)
-        axes[0].semilogy(
-            np.arange(c.size),
-            np.maximum(c, np.finfo(float).tiny),
-            **style,
-            label=f"{name} ({c.size - 1} it, {c[-1]:.10g})",
-        )
         excess = np.maximum(c - best, 1e-16 * max(abs(best), 1.0))
-        axes[1].semilogy(np.arange(c.size), excess, **style, label=name)
-    for ax in axes:
-        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-        ax.set_xlabel("iteration")
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(loc="best", fontsize=8)
-    axes[0].set_ylabel("cost (log scale)")
+        axes[1].semilogy(np.arange(c.size), excess, marker=markers[k % len(markers)], ms=4, lw=1.2, label=name)
+    axes[1].xaxis.set_major_locator(MaxNLocator(integer=True))
+    axes[1].set_xlabel("iteration")
+    axes[1].grid(alpha=0.3, which="both")
+    axes[1].legend(loc="best", fontsize=8)
     axes[0].set_title("cost per iteration")
     axes[1].set_ylabel("cost - lowest final cost (log scale)")
     axes[1].set_title(f"excess over the lowest final cost ({best:.10g})")

@@ -20,27 +20,17 @@ def plot_variants(path: str | os.PathLike, comparison: Comparison, title: str = 
     """Left: every variant's cost per iteration (log scale).  Right: each variant's final rotation RMSE
     (rad) and translation RMSE (m) from the reference optimum, as bars on a log scale (a zero, the
     reference's own, as the label 0).  One PNG written atomically."""
-    from matplotlib.ticker import MaxNLocator
+    from .graph import draw_cost_curves
 
     fig = figure(figsize=(13, 4.8), dpi=110)
     costs, bars = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
-    markers = "osd^v<>PX"
-    for k, v in enumerate(comparison.variants):
-        c = np.array([h.cost for h in v.result.history], dtype=float)
-        costs.semilogy(
-            np.arange(c.size),
-            np.maximum(c, np.finfo(float).tiny),
-            marker=markers[k % len(markers)],
-            ms=4,
-            lw=1.2,
-            label=f"{v.name} ({c.size - 1} it, {c[-1]:.10g}, {v.result.termination})",
-        )
-    costs.xaxis.set_major_locator(MaxNLocator(integer=True))
-    costs.set_xlabel("iteration")
-    costs.set_ylabel("cost (log scale)")
+    curves = {v.name: [h.cost for h in v.result.history] for v in comparison.variants}
+    labels = {
+        v.name: f"{v.name} ({len(v.result.history) - 1} it, {v.result.final_cost:.10g}, {v.result.termination})"
+        for v in comparison.variants
+    }
+    draw_cost_curves(costs, curves, labels)
     costs.set_title(f"cost per iteration (start {comparison.init})")
-    costs.grid(alpha=0.3, which="both")
-    costs.legend(loc="best", fontsize=7)
 
     x = np.arange(len(comparison.variants))
     rmse = np.array([[v.rot_rmse, v.trans_rmse] for v in comparison.variants], dtype=float)  # (k, 2)
