@@ -309,8 +309,9 @@ def test_a_bad_flag_is_one_line_naming_it_and_exit_2(files, tmp_path, flags, nam
 def test_a_missing_or_far_ground_truth_is_named(files, tmp_path):
     missing = tmp_path / "nope.tum"
     assert_one_line_error(cli(str(files / "a.tum"), "--gt", str(missing)), str(missing))
-    proc = cli(str(files / "a.tum"), "--gt", str(files / "gt.tum"), "--t-offset", "100")
-    assert_one_line_error(proc, str(files / "gt.tum"), "--t-offset 100", "no pose within --t-max-diff")
+    proc = cli(str(files / "a.tum"), str(files / "b.tum"), "--gt", str(files / "gt.tum"), "--t-offset", "100")
+    estimate = f"of the estimate {files / 'a.tum'}'s times"  # which of the estimates has no overlap
+    assert_one_line_error(proc, str(files / "gt.tum"), "--t-offset 100", "no pose within --t-max-diff", estimate)
     proc = cli(str(files / "a.tum"), "--report", str(tmp_path / "r.json"))
     assert proc.returncode == 2 and "--gt" in proc.stderr
     assert list(tmp_path.iterdir()) == []
@@ -359,3 +360,15 @@ def test_the_plot_is_titled_by_base_names_and_draws_the_matched_span(files, tmp_
     assert seen["rpe_label"] == "RPE 2 frames" and [label for label, _ in seen["runs"]] == ["a.tum", "b.tum"]
     t_truth, e = seen["truth"][0], seen["runs"][0][1]
     assert t_truth[0] == e.gt_times[0] and t_truth[-1] == e.gt_times[-1] and t_truth.size > e.gt_times.size
+
+
+def test_an_infinite_pair_gap_is_written_as_inf_not_null(files, tmp_path):
+    """JSON has no infinity: --max-pair-gap inf (every pair kept) is "inf" in the report, the default null."""
+    argv = [str(files / "a.tum"), "--gt", str(files / "gt.tum"), "-q"]
+    for gap, top, applied in ((["--max-pair-gap", "inf"], "inf", "inf"), ([], None, None)):
+        report = tmp_path / "r.json"
+        assert cli(*argv, *gap, "--report", str(report), "--force").returncode == 0
+        r = json.loads(report.read_text())
+        assert r["settings"]["max_pair_gap"] == top
+        used = r["estimates"][0]["settings"]["max_pair_gap"]
+        assert used == applied if applied else (isinstance(used, float) and 0 < used < 1)  # 10x the 50 Hz step

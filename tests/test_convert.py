@@ -235,7 +235,7 @@ def test_g2o_vertex_ids_and_other_lines_are_named(tmp_path):
     (tmp_path / "t.txt").write_text("0.5\n0.75\n")
     proc = ok(src, tmp_path / "ids.tum", "--timestamps", tmp_path / "t.txt")
     assert warning_lines(proc) == [
-        "warning: convert: g2o edges are not in TUM: 1 edges dropped; 1 other g2o line (FIX, comments, other tags) "
+        "warning: convert: g2o edges are not in TUM: 1 edge dropped; 1 other g2o line (FIX, comments, other tags) "
         "dropped; g2o vertex ids (7 .. 9) are not in TUM: dropped, the poses kept in the file's order"
     ]
     assert [r[0] for r in rows(tmp_path / "ids.tum")] == ["0.5", "0.75"]  # the timestamps file's text
@@ -325,3 +325,23 @@ def test_help_is_light():
     assert proc.returncode == 0, proc.stderr
     for flag in "--format --out-format --timestamps --out-timestamps --rate --duplicates --force --quiet".split():
         assert flag in proc.stdout, flag
+
+
+def test_merging_duplicates_changes_only_the_merged_poses(tmp_path):
+    """--duplicates merge: a time given twice with the same pose, or alone, is carried as read; two different
+    poses at one time become their SE(3) mean (the midpoint, for two)."""
+    t, poses = car(duration=1.0, rate=20, seed=2)
+    src = tmp_path / "a.tum"
+    write_trajectory(Trajectory(t, poses, "tum"), src)
+    lines = src.read_text().splitlines(keepends=True)
+    other = lines[6].split()
+    other[1] = repr(float(other[1]) + 0.2)  # line 6's time again, 20 cm further along x
+    dup = tmp_path / "dup.tum"
+    dup.write_text("".join(lines[:3] + lines[2:3] + lines[3:6] + [" ".join(other) + "\n"] + lines[6:]))
+    proc = ok(dup, tmp_path / "out.tum", "--duplicates", "merge")
+    assert "2 poses share a timestamp" in proc.stderr
+    out = (tmp_path / "out.tum").read_text().splitlines(keepends=True)
+    assert len(out) == len(lines)
+    assert out[:6] == lines[:6] and out[7:] == lines[7:]  # every pose alone at its time (or repeated) as read
+    merged = [float(v) for v in out[6].split()]
+    assert merged[1] == pytest.approx(float(lines[6].split()[1]) + 0.1, abs=1e-12)

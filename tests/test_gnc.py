@@ -280,3 +280,38 @@ def test_cli_refusals(tmp_path, graph_file):
     assert_one_line_error(cli("optimize", str(graph_file), "-o", out, "--robust", "gnc:abc"), "--robust")
     assert_one_line_error(cli("optimize", str(graph_file), "-o", out, "--robust", "gnc:-2"), "--robust")
     assert_one_line_error(cli("optimize", str(graph_file), "--robust", "gnc", "--drop-outliers"), "--output")
+
+
+def test_readmission_refuses_an_edge_that_pushes_a_kept_one_over_the_threshold():
+    """Edge 1 fits once back (r2 12 < c2), but edge 0, kept, then goes to 20 > c2: edge 1 stays out, and the
+    pass ends there (edge 2 is not tried).  A fake problem stands for the solver: r2 by the weights solved."""
+    from types import SimpleNamespace
+
+    from posegraph.optimizer.gnc import readmit
+
+    c2 = 16.8
+    table = {
+        "start": np.array([10.0, 30.0, 40.0]),
+        (1.0, 1.0, 0.0): np.array([20.0, 12.0, 40.0]),
+        (1.0, 0.0, 1.0): np.array([10.0, 30.0, 5.0]),
+    }
+
+    class Problem:
+        def __init__(self) -> None:
+            self.tried: list[tuple[float, ...]] = []
+
+        def r2(self, poses):
+            return table[poses]
+
+        def solve(self, weights, start):
+            key = tuple(float(w) for w in weights)
+            self.tried.append(key)
+            return SimpleNamespace(poses=key, iterations=1, termination="converged: relative decrease")
+
+    problem = Problem()
+    weights = np.array([1.0, 0.0, 0.0])
+    start = SimpleNamespace(poses="start")
+    out_weights, result, readmitted, iterations = readmit(problem, weights, start, np.zeros(0, dtype=np.intp), c2)
+    assert readmitted == [] and result is start and iterations == 1
+    np.testing.assert_array_equal(out_weights, weights)
+    assert problem.tried == [(1.0, 1.0, 0.0)]

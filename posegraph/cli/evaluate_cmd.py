@@ -167,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
     runs = []
     for label, path, times in zip(_labels(args.estimates), args.estimates, stamps):
         est = read(args, path, args.format, times, untimed_only=shared)
-        check_overlap(args, est, gt, "estimate")
+        check_overlap(args, est, gt, f"estimate {path}")
         errors = evaluate_against(args, est, gt, path)
         say(args, f"{est.source}: {describe(est)}; {_matching(errors)}")
         runs.append(_Run(label, path, est, errors))
@@ -297,6 +297,8 @@ def _table(args: argparse.Namespace, runs: list[_Run]) -> str:
 def _report(args: argparse.Namespace, gt, runs: list[_Run]) -> dict:
     """The JSON report: the files, the settings, and per estimate what evo's --save_results holds."""
     settings = {k: getattr(args, k) for k in SETTINGS}
+    if settings.get("max_pair_gap") == float("inf"):
+        settings["max_pair_gap"] = "inf"  # JSON has no infinity; None (null) is the default rule
     settings["rpe"] = rpe_title(args.rpe_delta, args.rpe_unit)
     return {
         "ground_truth": {"file": args.gt, "format": gt.format, "poses": len(gt), "warnings": list(gt.warnings)},

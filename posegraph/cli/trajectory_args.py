@@ -157,7 +157,8 @@ def check_overlap(args: argparse.Namespace, traj, gt, what: str = "input") -> No
         args.gt,
         None,
         f"{count} within --t-max-diff {args.t_max_diff:g} s of the {what}'s times (ground truth "
-        f"{gt.timestamps[0]:.15g} .. {gt.timestamps[-1]:.15g} s, {what} {traj.timestamps[0] + offset:.15g} .. "
+        f"{gt.timestamps[0]:.15g} .. {gt.timestamps[-1]:.15g} s, {what.split()[0]} "
+        f"{traj.timestamps[0] + offset:.15g} .. "
         f"{traj.timestamps[-1] + offset:.15g} s{shifted}){needs}; different time bases? raise --t-max-diff",
     )
 

@@ -75,7 +75,8 @@ def losses(traj: Trajectory, out_format: str, *, timestamps: bool = False) -> li
     notes = []
     if traj.timed and traj.format in TIMED_FORMATS and out_format not in TIMED_FORMATS and not timestamps:
         notes.append(
-            f"{target} holds no timestamps: {len(traj):,} times dropped (give --out-timestamps FILE to keep them)"
+            f"{target} holds no timestamps: {len(traj):,} time{'s' if len(traj) > 1 else ''} dropped "
+            "(give --out-timestamps FILE to keep them)"
         )
     if traj.columns is not None and traj.columns.size:
         c = traj.columns.shape[1]
@@ -96,7 +97,8 @@ def _g2o_losses(graph, target: str) -> list[str]:
     """A g2o graph's edges, other lines and ids, which a trajectory file has no place for."""
     notes = []
     if graph.num_edges:
-        notes.append(f"g2o edges are not in {target}: {graph.num_edges:,} edges dropped")
+        edges = f"{graph.num_edges:,} edge{'s' if graph.num_edges > 1 else ''}"
+        notes.append(f"g2o edges are not in {target}: {edges} dropped")
     other = sum(1 for _, text in graph.extra if text.strip())
     if other:
         notes.append(f"{other:,} other g2o line{'s' if other > 1 else ''} (FIX, comments, other tags) dropped")

@@ -524,7 +524,7 @@ def _check_times(traj: Trajectory, duplicates: str) -> Trajectory:
             name,
             traj.line_of(k),
             f"duplicate timestamp {_time_text(traj, k)} (also at "
-            f"{_where(traj, k - 1)}); {same.size} poses share a time with the one "
+            f"{_where(traj, k - 1)}); {same.size} pose{'s share' if same.size > 1 else ' shares'} a time with the one "
             "before: use --duplicates merge or drop-later",
         )
     first = np.concatenate([[True], ~step_zero])
@@ -540,7 +540,8 @@ def _check_times(traj: Trajectory, duplicates: str) -> Trajectory:
         what = "merged (poses averaged)"
     else:
         what = "dropped (the first pose of each time kept)"
-    note = f"{name}: {same.size} poses share a timestamp with the pose before (first at {_where(traj, k)}); {what}"
+    share = "poses share" if same.size > 1 else "pose shares"
+    note = f"{name}: {same.size} {share} a timestamp with the pose before (first at {_where(traj, k)}); {what}"
     warn(note, stacklevel=4)
     return replace(
         traj,
@@ -555,14 +556,24 @@ def _check_times(traj: Trajectory, duplicates: str) -> Trajectory:
 
 
 def _group_means(poses: np.ndarray, group: np.ndarray, first: np.ndarray) -> np.ndarray:
-    """The SE(3) mean of each group of poses: exp(mean log(T_first^-1 T)) about the group's first pose."""
+    """The SE(3) mean of each group of poses: exp(mean log(T_first^-1 T)) about the group's first pose; a
+    group of one pose, or of repeats of one pose, keeps it exactly (so that a writer carries its line as read)."""
     from ..lie import se3
 
-    base = poses[first][group]
-    xi = se3.log(se3.inverse(base) @ poses)
-    sums = np.zeros((first.size, 6))
-    np.add.at(sums, group, xi)
-    return poses[first] @ se3.exp(sums / np.bincount(group)[:, None])
+    out = poses[first].copy()
+    counts = np.bincount(group)
+    multi = counts > 1
+    if not multi.any():
+        return out
+    members = multi[group]
+    base = poses[first][group[members]]
+    xi = se3.log(se3.inverse(base) @ poses[members])
+    xi[np.all(poses[members] == base, axis=(1, 2))] = 0.0  # the same pose again (the first, or a repeat): no motion
+    index = np.cumsum(multi) - 1  # group -> row among the groups of several poses
+    sums = np.zeros((int(multi.sum()), 6))
+    np.add.at(sums, index[group[members]], xi)
+    out[multi] = poses[first][multi] @ se3.exp(sums / counts[multi][:, None])
+    return out
 
 
 def _time_text(traj: Trajectory, k: int) -> str:

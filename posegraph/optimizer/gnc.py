@@ -312,7 +312,7 @@ def readmit(
     for edge in candidates[np.argsort(r2[candidates], kind="stable")].tolist():
         trial = weights.copy()
         trial[edge] = 1.0
-        kept = unknown & (trial >= 0.5)
+        kept = unknown & (weights >= 0.5)  # the kept edges before this one: none may newly go above c2
         over = int(np.count_nonzero(r2[kept] > c2))
         out = problem.solve(trial, result.poses)
         iterations += out.iterations

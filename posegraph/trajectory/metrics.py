@@ -87,6 +87,11 @@ class Stats:
         }
 
 
+def _json_number(value):
+    """``math.inf`` as the string "inf" (JSON has no infinity: ``max_pair_gap`` inf keeps every pair)."""
+    return "inf" if isinstance(value, float) and math.isinf(value) else value
+
+
 @dataclass(frozen=True)
 class Errors:
     """APE and RPE of one trajectory against the truth: statistics, per-pose and per-pair errors, settings.
@@ -123,7 +128,7 @@ class Errors:
             "dropped_pairs": self.dropped_pairs,
             "alignment": self.alignment.tolist(),
             "scale": self.scale,
-            "settings": dict(self.settings),
+            "settings": {k: _json_number(v) for k, v in self.settings.items()},
         }
 
     def per_pose(self) -> dict:
