@@ -1,0 +1,102 @@
+"""The whole command at scale: ``posegraph optimize`` against the GTSAM script on large synthetic graphs.
+
+Graphs from ``posegraph.graph.synthetic.make_graph`` (sphere, torus, grid; 1.5-3 edges per pose), written
+as g2o files; for each, whole processes in turn, ``--repeat`` pairs: ``posegraph optimize X.g2o -o out.g2o
+-q`` (its defaults: ``--init auto``, the posegraph backend) against the few lines of GTSAM a user would
+write (``scripts/bench_solve.py``'s ``GTSAM_SCRIPT``: ``readG2o``, a prior on the first pose, default
+``LevenbergMarquardtOptimizer``, ``writeG2o``).  Printed: CPU time (user + system) and peak memory of each
+child from the kernel's accounting, the median ratios, the final costs and their relative difference; then,
+per tool and shape, the exponent of a least-squares fit ``time ~ poses^k`` over the sizes run.
+
+    python scripts/bench_scale.py [--sizes 10000,100000,300000] [--shapes sphere,torus,grid] [--repeat 1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_solve import GTSAM_SCRIPT, timed  # the one copy of the script and the timer
+
+
+def measure(shape: str, n: int, repeat: int, tmp: Path) -> dict:
+    """One graph: the medians of both tools' CPU and memory, their ratios, and the costs they reach."""
+    from posegraph.graph.synthetic import make_graph
+    from posegraph.io.g2o import write_g2o
+
+    graph = make_graph(shape, n_poses=n, seed=0).graph
+    path = tmp / f"{shape}-{n}.g2o"
+    write_g2o(graph, path)
+    script = tmp / "gtsam_lm.py"
+    script.write_text(GTSAM_SCRIPT)
+    ours = [sys.executable, "-m", "posegraph", "optimize", str(path), "-o", str(tmp / "a.g2o"), "-q"]
+    theirs = [sys.executable, str(script), str(path), str(tmp / "b.g2o"), "3", "0"]
+    a, b = [], []
+    for _ in range(repeat):
+        a.append(timed(ours))
+        b.append(timed(theirs))
+    pg_cost = float(a[-1][2].split("\n")[2].split()[4])
+    gt_cost = float(b[-1][2].split()[-1])
+    return {
+        "shape": shape,
+        "poses": n,
+        "edges": graph.num_edges,
+        "pg_cpu": float(np.median([r[0] for r in a])),
+        "gt_cpu": float(np.median([r[0] for r in b])),
+        "cpu_ratio": float(np.median([x[0] / y[0] for x, y in zip(a, b)])),
+        "pg_mib": float(np.median([r[1] for r in a])),
+        "gt_mib": float(np.median([r[1] for r in b])),
+        "pg_cost": pg_cost,
+        "gt_cost": gt_cost,
+    }
+
+
+def exponent(sizes: list[int], times: list[float]) -> float:
+    """k of the least-squares fit log t = k log n + c."""
+    return float(np.polyfit(np.log(sizes), np.log(times), 1)[0]) if len(sizes) > 1 else float("nan")
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
+    p.add_argument("--sizes", default="10000,100000,300000", help="comma-separated numbers of poses")
+    p.add_argument("--shapes", default="sphere,torus,grid", help="comma-separated make_graph shapes")
+    p.add_argument("--repeat", type=int, default=1, help="pairs of runs per graph (medians)")
+    args = p.parse_args(argv)
+    sizes = [int(s) for s in args.sizes.split(",") if s]
+    shapes = [s for s in args.shapes.split(",") if s]
+    print(
+        f"{'shape':<8} {'poses':>8} {'edges':>8} {'pg cpu s':>9} {'gt cpu s':>9} {'cpu ratio':>9} {'pg MiB':>8} "
+        f"{'gt MiB':>8} {'mem ratio':>9} {'pg cost':>16} {'gtsam cost':>16} {'rel diff':>9}"
+    )
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for shape in shapes:
+            for n in sizes:
+                r = measure(shape, n, args.repeat, Path(tmp))
+                rows.append(r)
+                rel = (r["pg_cost"] - r["gt_cost"]) / r["gt_cost"]
+                print(
+                    f"{shape:<8} {n:>8} {r['edges']:>8} {r['pg_cpu']:9.2f} {r['gt_cpu']:9.2f} {r['cpu_ratio']:9.2f} "
+                    f"{r['pg_mib']:8.0f} {r['gt_mib']:8.0f} {r['pg_mib'] / r['gt_mib']:9.2f} "
+                    f"{r['pg_cost']:16.9g} {r['gt_cost']:16.9g} {rel:9.1e}",
+                    flush=True,
+                )
+    print("\nfitted exponent k of cpu time ~ poses^k:")
+    for shape in shapes:
+        mine = [r for r in rows if r["shape"] == shape]
+        n = [r["poses"] for r in mine]
+        print(
+            f"  {shape:<8} posegraph {exponent(n, [r['pg_cpu'] for r in mine]):.2f}, "
+            f"GTSAM {exponent(n, [r['gt_cpu'] for r in mine]):.2f}"
+        )
+    print("targets: cpu ratio <= 1.0, memory ratio <= 1.2 at 100,000 and 300,000 poses; costs equal to 1e-9")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
