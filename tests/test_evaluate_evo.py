@@ -258,3 +258,26 @@ def test_evo_res_reads_two_archives(ours, tmp_path) -> None:
     )
     assert proc.returncode == 0, proc.stderr
     assert "est se3" in proc.stdout and "est sim3" in proc.stdout and "rmse" in proc.stdout
+
+
+@pytest.mark.parametrize("unit, delta", [("frames", "3"), ("meters", "0.5")])
+def test_the_command_reports_evos_numbers(files, synced, tmp_path, unit: str, delta: str) -> None:
+    """``posegraph evaluate`` itself, through its report: APE (sim3) and RPE as evo computes them."""
+    import json
+
+    from helpers import cli
+
+    report = tmp_path / "r.json"
+    argv = [str(files / "est.tum"), "--gt", str(files / "gt.tum"), "--align", "sim3", "--t-offset", str(T_OFFSET)]
+    argv += ["--rpe-unit", unit, "--rpe-delta", delta, "--rpe-pairs-from", "estimate", "--max-pair-gap", "inf"]
+    proc = cli("evaluate", *argv, "--report", str(report), "-q")
+    assert proc.returncode == 0, proc.stderr
+    (row,) = json.loads(report.read_text())["estimates"]
+    ref, est, _ = evo_aligned(synced, "sim3")
+    evo_unit = evo_metrics.Unit.frames if unit == "frames" else evo_metrics.Unit.meters
+    for relation, key in ((TRANS, "trans_m"), (ROT, "rot_deg")):
+        rpe = evo_metrics.RPE(relation, float(delta), evo_unit, 0.1, False, False)
+        rpe.process_data((ref, est))
+        for name, metric in (("ape", evo_ape(ref, est, relation)), ("rpe", rpe)):
+            for stat, value in metric.get_all_statistics().items():
+                assert row[f"{name}_{key}"][stat] == pytest.approx(value, rel=1e-9, abs=1e-12), (name, key, stat)
