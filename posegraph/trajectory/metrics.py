@@ -245,18 +245,19 @@ def evaluate(
     keeps every pair (evo).  Raises ValueError for bad settings (``check_settings``), when fewer than
     2 poses match (with the count) or when the alignment is degenerate.
     """
-    check_settings(
-        align,
-        t_max_diff,
-        rpe_delta,
-        t_offset=t_offset,
-        n_to_align=n_to_align,
-        align_origin=align_origin,
-        rpe_unit=rpe_unit,
-        all_pairs=all_pairs,
-        max_pair_gap=max_pair_gap,
-        pairs_from=pairs_from,
-    )
+    settings = {
+        "align": align,
+        "t_max_diff": t_max_diff,
+        "t_offset": t_offset,
+        "n_to_align": n_to_align,
+        "align_origin": align_origin,
+        "rpe_delta": rpe_delta,
+        "rpe_unit": rpe_unit,
+        "all_pairs": all_pairs,
+        "max_pair_gap": max_pair_gap,
+        "pairs_from": pairs_from,
+    }
+    check_settings(**settings)
     t_est, t_gt = np.asarray(estimate.timestamps, dtype=float), np.asarray(ground_truth.timestamps, dtype=float)
     i_est, i_gt = associate(t_est, t_gt, t_max_diff, t_offset)
     if i_est.size < 2:
@@ -273,18 +274,7 @@ def evaluate(
     pairs = pairs[~spanning]
     ape_t, ape_r = ape_errors(e, g)
     rpe_t, rpe_r = rpe_errors(e, g, pairs)
-    settings = {
-        "align": align,
-        "t_max_diff": t_max_diff,
-        "t_offset": t_offset,
-        "n_to_align": n_to_align,
-        "align_origin": align_origin,
-        "rpe_delta": rpe_delta,
-        "rpe_unit": rpe_unit,
-        "all_pairs": all_pairs,
-        "max_pair_gap": gap,
-        "pairs_from": pairs_from,
-    }
+    settings["max_pair_gap"] = gap  # the value applied
     return Errors(
         ape_trans=Stats.of(ape_t),
         ape_rot=Stats.of(ape_r),
