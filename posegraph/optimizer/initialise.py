@@ -50,6 +50,18 @@ __all__ = ["PULL", "rotation_weights", "chordal", "spanning_tree", "chordal_or_t
 PULL = 1e-12  # weight of the pull towards the file's poses, relative to the largest weight (fallback only)
 
 
+def _known_moved(
+    free: np.ndarray, i: np.ndarray, j: np.ndarray, a_i: np.ndarray, a_j: np.ndarray, b: np.ndarray | None, known
+) -> np.ndarray:
+    """The right-hand side (m, d) of ``a_i x_i + a_j x_j = b`` (b None: zero) with the known ends (the
+    vertices not ``free``, ``known`` (n, d)) moved to it."""
+    rhs = np.zeros((len(i), a_i.shape[1])) if b is None else np.array(b, dtype=float)
+    fixed_i, fixed_j = ~free[i], ~free[j]
+    rhs[fixed_i] -= np.einsum("kab,kb->ka", a_i[fixed_i], known[i[fixed_i]])
+    rhs[fixed_j] -= np.einsum("kab,kb->ka", a_j[fixed_j], known[j[fixed_j]])
+    return rhs
+
+
 class _EdgeSystem:
     """Least squares ``sum_k |a_i[k] x_i + a_j[k] x_j - b[k]|^2`` over x (n, d), d rows per edge, on one
     structure: a JacobianFactor per edge with a free end (both free: binary), built once with zeros;
@@ -80,13 +92,10 @@ class _EdgeSystem:
         self._b.append(f.getb())
         self.graph.push_back(f)  # shares the factor, so the views stay its buffers
 
-    def fill(self, a_i: np.ndarray, a_j: np.ndarray, b: np.ndarray | None, known: np.ndarray) -> np.ndarray:
+    def fill(self, a_i: np.ndarray, a_j: np.ndarray, b: np.ndarray | None, known: np.ndarray) -> None:
         """Write the system (a_i, a_j: (m, d, d); b: (m, d) or None for zero) with the known ends (n, d) moved
-        to the right-hand side; returns that right-hand side (m, d)."""
-        rhs = np.zeros((len(self.i), self.dim)) if b is None else np.array(b, dtype=float)
-        fixed_i, fixed_j = ~self.free[self.i], ~self.free[self.j]
-        rhs[fixed_i] -= np.einsum("kab,kb->ka", a_i[fixed_i], known[self.i[fixed_i]])
-        rhs[fixed_j] -= np.einsum("kab,kb->ka", a_j[fixed_j], known[self.j[fixed_j]])
+        to the right-hand side."""
+        rhs = _known_moved(self.free, self.i, self.j, a_i, a_j, b, known)
         nb = self.binary.size
         pair = np.concatenate([a_i[self.binary], a_j[self.binary]], axis=2)
         single = np.concatenate([a_i[self.only_i], a_j[self.only_j]])
@@ -96,7 +105,6 @@ class _EdgeSystem:
             view[...] = a
         for view, r in zip(self._b, rhs[self.rows]):
             view[...] = r
-        return rhs
 
     def gradient(self, a_i: np.ndarray, a_j: np.ndarray, rhs: np.ndarray) -> gtsam.VectorValues:
         """A^T rhs over the free variables, as GTSAM VectorValues (rhs (m, d))."""
@@ -134,9 +142,7 @@ def _solve_linear(
     variable = np.full(n, -1, dtype=np.int64)
     variable[free] = np.arange(int(free.sum()))
     unit = gtsam.noiseModel.Unit.Create(b.shape[1])
-    # move the known ends to the right-hand side
-    b = b - np.where(~free[i], 1.0, 0.0)[:, None] * np.einsum("kab,kb->ka", a_i, known[i])
-    b = b - np.where(~free[j], 1.0, 0.0)[:, None] * np.einsum("kab,kb->ka", a_j, known[j])
+    b = _known_moved(free, i, j, a_i, a_j, b, known)
     graph = gtsam.GaussianFactorGraph()
     vi, vj = variable[i], variable[j]
     for k in range(len(i)):
@@ -267,11 +273,8 @@ def _chordal_rotations(graph: PoseGraph, system: _EdgeSystem, notes: list[str] |
             if "ndetermina" not in str(exc):
                 raise
     if bayes_net is not None:
-        for a in range(d):
-            rhs = np.zeros((len(i), d))
-            fixed_i, fixed_j = ~system.free[i], ~system.free[j]
-            rhs[fixed_i] -= np.einsum("kab,kb->ka", a_i[fixed_i], known[i[fixed_i], a])
-            rhs[fixed_j] -= np.einsum("kab,kb->ka", a_j[fixed_j], known[j[fixed_j], a])
+        for a in range(d):  # row a of every rotation: the same matrix, the anchors' row a on the right
+            rhs = _known_moved(system.free, i, j, a_i, a_j, None, known[:, a])
             x = bayes_net.backSubstitute(bayes_net.backSubstituteTranspose(system.gradient(a_i, a_j, rhs)))
             r[system.free, a] = x.vector().reshape(-1, d)
     elif system.ordering is not None:
