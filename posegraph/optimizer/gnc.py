@@ -189,8 +189,9 @@ class _Problem:
         extra = float(sum(f.cost(poses) for f in self.factors))
         return float(np.sum(tls_costs(self.r2(poses), c2, known))) + extra
 
-    def solve(self, weights: np.ndarray, start: np.ndarray | None) -> Result:
-        """LM to convergence with the edges reweighted by ``weights`` (m,), from ``start`` (None: the given poses).
+    def solve(self, weights: np.ndarray, start: np.ndarray | None, params: LMParams | None = None) -> Result:
+        """LM to convergence with the edges reweighted by ``weights`` (m,), from ``start`` (None: the given poses),
+        at ``params`` (None: those of the last solve; they stay for the next).
 
         The solver is rebuilt when an edge of nonzero weight is not in it, or when more than ``REBUILD_ZEROS``
         of the edges in it have weight 0; else the weights are swapped in place."""
@@ -205,10 +206,13 @@ class _Problem:
             self.active = np.flatnonzero(active)
         sub = self.edges.take(self.active)
         sub = replace(sub, sqrt_information=np.sqrt(weights[self.active])[:, None, None] * sub.sqrt_information)
+        if params is not None:
+            self.lm_params = params
         if self.lm is None or stale:
             self.lm = LevenbergMarquardt([sub, *self.factors], self.poses, fixed=self.fixed, params=self.lm_params)
         else:
             self.lm.set_factors(0, sub)
+            self.lm.params = self.lm_params
         return self.lm.run(start=start)
 
 
@@ -251,9 +255,8 @@ def run(
             progress(history[-1])
 
     # the first solve, every weight 1 and the outliers in, only sets the first weights: a looser tolerance
-    problem.lm_params = replace(stage_params, relative_tol=max(stage_params.relative_tol, FIRST_RELATIVE_TOL))
-    result = problem.solve(weights, None)
-    problem.lm.params = problem.lm_params = stage_params
+    first_params = replace(stage_params, relative_tol=max(stage_params.relative_tol, FIRST_RELATIVE_TOL))
+    result = problem.solve(weights, None, first_params)
     stage(result)
     mu = initial_mu(problem.r2(poses), c2)
     termination = _first_termination(mu, unknown, result)
@@ -262,14 +265,13 @@ def run(
         mus.append(mu)
         weights = tls_weights(problem.r2(result.poses), mu, c2)
         weights[known] = 1.0
-        result = problem.solve(weights, result.poses if gnc.warm_start else None)
+        result = problem.solve(weights, result.poses if gnc.warm_start else None, stage_params)
         stage(result)
         termination = _termination(gnc, weights, result, prev_cost, len(mus))
         mu *= gnc.mu_step
         prev_cost = result.final_cost
     if termination != "interrupted" and stage_params != lm_params:
-        problem.lm.params = problem.lm_params = lm_params
-        result = problem.solve(weights, result.poses)
+        result = problem.solve(weights, result.poses, lm_params)
         stage(result)
     readmitted: list[int] = []
     if gnc.readmit and termination != "interrupted":
