@@ -3,8 +3,10 @@
 For each graph, rate and seed: false loop closures between random pose pairs (not consecutive), with
 random relative poses (uniform rotations, translations uniform in the graph's extent) and the
 information of randomly drawn true loop closures, ``rate`` times the number of true loop closures.
-Every method starts from the same poses (``--init``, default the file's) and is judged against the
-outlier-free optimum (``solve(graph)``):
+Every method starts as ``--init`` says (default ``auto``: posegraph's GNC from the file's poses or its
+robust chordal guess, the lower TLS cost; GTSAM's GNC and the robust losses from the file's poses, as
+``solve`` does for GTSAM's GNC: a chordal guess over every edge would carry the outliers) and is
+judged against the outlier-free optimum (``solve(graph)``):
 
 - precision and recall of the rejected set (GNC: final weight < 0.5; Huber and Cauchy: robust weight
   at the result < 0.5) against the injected edges;
@@ -70,7 +72,7 @@ def run_method(method: str, graph, init: str):
         result = solve(graph, backend=backend, init=init, gnc=GncParams())
         return result, result.robust.rejected
     loss = Huber(k) if kind == "huber" else Cauchy(k)
-    result = solve(graph, backend=backend, init=init, loss=loss)
+    result = solve(graph, backend=backend, init="file" if init == "auto" else init, loss=loss)
     return result, robust_rejected(graph, result.poses, loss)
 
 
@@ -227,7 +229,7 @@ def main(argv=None) -> int:
     p.add_argument("--graphs", default=",".join(GRAPHS_3D + GRAPHS_2D))
     p.add_argument("--rates", default=",".join(map(str, RATES)))
     p.add_argument("--seeds", type=int, default=3)
-    p.add_argument("--init", default="file")
+    p.add_argument("--init", default="auto", help="the start: auto (see above), file, chordal, spanning-tree")
     p.add_argument("--methods", help="comma-separated subset of the methods (default all)")
     p.add_argument("--json", help="write every run's numbers here")
     p.add_argument("--plot", help="recall and RMSE against the outlier rate (PNG)")

@@ -30,8 +30,12 @@ with the ``gtsam`` backend); the known inliers and the threshold are set the
 same way in both.  ``parse_robust`` reads ``gnc``, ``gnc:THRESH`` (on the
 squared whitened residual), ``huber:K``, ``cauchy:K`` or ``none``.  The
 costs of a GNC run are TLS costs; ``Result.robust`` holds each edge's weight;
-``auto`` initialisation starts GNC from the file's poses (the chordal and
-spanning-tree guesses are built from every edge, outliers included).
+``auto`` initialisation starts posegraph's GNC (3D) from the file's poses or
+from the robust chordal guess (``robust_start``: GNC on the chordal rotations),
+whichever has the lower TLS cost, and GTSAM's GNC from the file's poses (the
+plain chordal and spanning-tree guesses are built from every edge, outliers
+included; GTSAM's GNC begins with a least-squares solve over every edge, which
+would undo a robust start).
 
 Refused as input errors (``InputError``, naming the file and the edge's line
 when the graph was read): an information matrix that is not finite, symmetric
@@ -147,6 +151,36 @@ def _initial(
     return graph.poses, "file", notes, file_cost
 
 
+def _gnc_start(
+    graph: PoseGraph, gauge: np.ndarray, gnc: GncParams, factors: Sequence[FactorSet], notes: list[str]
+) -> tuple[np.ndarray, str]:
+    """GNC's ``auto`` start: the file's poses or the robust chordal guess (the ``gauge`` vertices keep their
+    poses), whichever has the lower TLS cost; a note says which."""
+    from .gnc import tls_costs
+    from .problem import edge_r2
+    from .robust_start import robust_chordal
+
+    c2 = gnc.c2(graph.dim)
+    known = known_inlier_edges(graph.ids, graph.edge_i, graph.edge_j, gnc.known_inliers)
+
+    def tls_cost(poses: np.ndarray) -> float:
+        extra = float(sum(f.cost(poses) for f in factors))
+        return float(np.sum(tls_costs(edge_r2(graph, poses), c2, known))) + extra
+
+    file_cost = tls_cost(graph.poses)
+    try:
+        guess = robust_chordal(graph, gauge, known, c2).poses
+    except (RuntimeError, np.linalg.LinAlgError) as exc:  # as chordal_or_tree: the file's poses, with a note
+        notes.append(f"robust chordal start failed ({' '.join(str(exc).split())[:120]}); the file's poses instead")
+        return graph.poses, "file"
+    guess_cost = tls_cost(guess) if np.isfinite(guess).all() else np.inf
+    if guess_cost < file_cost:
+        notes.append(f"auto with GNC: robust chordal (TLS cost {guess_cost:.6g}) over the file's ({file_cost:.6g})")
+        return guess, "robust-chordal"
+    notes.append(f"auto with GNC: the file's start (TLS cost {file_cost:.6g}) over robust chordal ({guess_cost:.6g})")
+    return graph.poses, "file"
+
+
 def _check_gnc(backend: str, loss: RobustLoss | None, optimizer: str, gnc: GncParams | None) -> None:
     """The refusals of GNC combinations (ValueErrors naming the parameter first)."""
     if gnc is None:
@@ -215,7 +249,10 @@ def solve(
     start = time.perf_counter()
     gnc_auto = gnc is not None and init == "auto"  # chordal and tree starts would use the outlier edges
     poses, used, notes, file_cost = _initial(graph, "file" if gnc_auto else init, loss, factors)
-    if gnc_auto:
+    if gnc_auto and backend == "posegraph" and graph.dim == 3:
+        gauge_start = graph.gauge_vertices() if gauge is None else np.asarray(gauge, dtype=np.intp)
+        poses, used = _gnc_start(graph, gauge_start, gnc, factors, notes)
+    elif gnc_auto:
         notes.append("auto with GNC: the file's poses (a chordal or spanning-tree start would use every edge)")
     init_time = time.perf_counter() - start
     if file_cost is None and used != "file":  # evaluated once: before the run, so that a bad file stops it
@@ -232,7 +269,9 @@ def solve(
                 from . import gnc as gnc_run
 
                 known = known_inlier_edges(graph.ids, graph.edge_i, graph.edge_j, gnc.known_inliers)
-                result = gnc_run.run(edges[0], poses, gauge, known, gnc, params, factors, progress)
+                result = gnc_run.run(
+                    edges[0], poses, gauge, known, gnc, params, factors, progress, used == "robust-chordal"
+                )
             elif graph.dim == 3:
                 result = LevenbergMarquardt(edges + factors, poses, fixed=gauge, params=params).run(progress)
             else:

@@ -19,7 +19,9 @@ of a known inlier ``0.5 r2``.
 
 The schedule (all edges at once, arrays of shape (m,)):
 
-1. Least squares with every weight 1, from the start poses.
+1. Least squares with every weight 1, from the start poses; skipped with
+   ``robust_start`` (the start is already robust, ``robust_start.py``: this
+   solve would pull the outliers back in).
 2. ``mu0 = c2 / (2 r2_max - c2)`` (the paper's Remark 5) over the edges with
    ``2 r2 > c2`` at the start poses, at least 1e-6; with no such edge every
    residual is small already and the least-squares result stands.
@@ -225,10 +227,12 @@ def run(
     lm_params: LMParams = LMParams(),
     factors: Sequence[FactorSet] = (),
     progress: ProgressCallback | None = None,
+    robust_start: bool = False,
 ) -> Result:
     """GNC-TLS on the graph's ``edges`` from ``poses`` (n, 4, 4); ``known`` (k,) edge indices held at weight 1;
-    ``factors``: extra sets, always weight 1.  Costs in the Result are TLS costs (see the module docstring);
-    ``iterations`` counts GNC stages (the first least-squares solve included), ``robust`` holds the weights."""
+    ``factors``: extra sets, always weight 1; ``robust_start``: skip the first least-squares solve.  Costs in
+    the Result are TLS costs (see the module docstring); ``iterations`` counts GNC stages (the first
+    least-squares solve included when run), ``robust`` holds the weights."""
     start_time = time.perf_counter()
     m = len(edges)
     c2 = gnc.c2(3)
@@ -255,12 +259,15 @@ def run(
             progress(history[-1])
 
     # the first solve, every weight 1 and the outliers in, only sets the first weights: a looser tolerance
-    first_params = replace(stage_params, relative_tol=max(stage_params.relative_tol, FIRST_RELATIVE_TOL))
-    result = problem.solve(weights, None, first_params)
-    stage(result)
+    if robust_start:
+        result = Result.unchanged(poses, initial_cost, "start")
+    else:
+        first_params = replace(stage_params, relative_tol=max(stage_params.relative_tol, FIRST_RELATIVE_TOL))
+        result = problem.solve(weights, None, first_params)
+        stage(result)
     mu = initial_mu(problem.r2(poses), c2)
     termination = _first_termination(mu, unknown, result)
-    prev_cost = result.final_cost
+    prev_cost = np.inf if robust_start else result.final_cost
     while termination is None:
         mus.append(mu)
         weights = tls_weights(problem.r2(result.poses), mu, c2)

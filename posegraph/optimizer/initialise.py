@@ -203,11 +203,18 @@ def rotation_weights(graph: PoseGraph) -> np.ndarray:
     return dof / (2.0 * np.trace(np.linalg.inv(rot), axis1=1, axis2=2))
 
 
-def chordal(graph: PoseGraph, anchors: np.ndarray | None = None, notes: list[str] | None = None) -> np.ndarray:
+def chordal(
+    graph: PoseGraph,
+    anchors: np.ndarray | None = None,
+    notes: list[str] | None = None,
+    weights: np.ndarray | None = None,
+    rotations: np.ndarray | None = None,
+) -> np.ndarray:
     """Chordal initial poses (n, d+1, d+1); the anchors (default: the fixed poses, else the first) keep theirs.
 
-    A system solved by QR instead of Cholesky adds a note to ``notes`` (see the module notes); the
-    poses may be non-finite when a system is singular (:func:`chordal_or_tree` checks)."""
+    ``weights`` (m,) >= 0 scale each edge's terms in both steps (None: 1); ``rotations`` (n, d, d) given
+    skip step 1.  A system solved by QR instead of Cholesky adds a note to ``notes`` (see the module
+    notes); the poses may be non-finite when a system is singular (:func:`chordal_or_tree` checks)."""
     d = graph.dim
     n = graph.num_vertices
     free = np.ones(n, dtype=bool)
@@ -216,12 +223,16 @@ def chordal(graph: PoseGraph, anchors: np.ndarray | None = None, notes: list[str
     free[anchors] = False
     i, j = graph.edge_i, graph.edge_j
     system = _EdgeSystem(n, d, free, i, j)
-    rotations = _chordal_rotations(graph, system, notes)
     if rotations is None:
-        return np.full_like(graph.poses, np.nan)
+        rotations = chordal_rotations(graph, system, notes, weights)
+        if rotations is None:
+            return np.full_like(graph.poses, np.nan)
+    rotations = np.array(rotations, dtype=float)
     rotations[~free] = graph.poses[~free, :d, :d]
     trans_info = graph.information[:, :d, :d]
     l = np.swapaxes(np.linalg.cholesky(trans_info), 1, 2)  # L^T L = Omega_tt
+    if weights is not None:
+        l = np.sqrt(weights)[:, None, None] * l
     lr = l @ np.swapaxes(rotations[i], 1, 2)  # L R_i^T
     z_t = np.einsum("kab,kb->ka", l, graph.measured[:, :d, d])
     known_t = graph.poses[:, :d, d].copy()
@@ -251,15 +262,19 @@ def _solve(system: _EdgeSystem, known: np.ndarray) -> np.ndarray | None:
     return x
 
 
-def _chordal_rotations(graph: PoseGraph, system: _EdgeSystem, notes: list[str] | None) -> np.ndarray | None:
+def chordal_rotations(
+    graph: PoseGraph, system: _EdgeSystem, notes: list[str] | None = None, weights: np.ndarray | None = None
+) -> np.ndarray | None:
     """Step 1: the relaxed rotations projected onto SO(d) (n, d, d), the free ones; None if not finite.
+    ``weights`` (m,): each edge's kappa scaled by it (None: 1).
 
     One factorisation for the d rows (see the module notes); where Cholesky finds it indeterminate, the
     d x d unknowns of every vertex are solved together by the regularised QR path instead."""
     d, n = graph.dim, graph.num_vertices
     i, j = graph.edge_i, graph.edge_j
     z_rot = graph.measured[:, :d, :d]
-    w = np.sqrt(rotation_weights(graph))[:, None, None]
+    kappa = rotation_weights(graph) if weights is None else rotation_weights(graph) * weights
+    w = np.sqrt(kappa)[:, None, None]
     a_i = -w * np.swapaxes(z_rot, 1, 2)  # row a of R_j - R_i Z: r_j - Z^T r_i
     a_j = np.ascontiguousarray(np.broadcast_to(w * np.eye(d), a_i.shape))
     known = graph.poses[:, :d, :d]

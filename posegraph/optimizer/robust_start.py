@@ -1,0 +1,110 @@
+"""A start for GNC robust to outlier edges: GNC with the TLS loss on the chordal relaxation.
+
+The chordal guess (``initialise.chordal``) is a linear least-squares problem over every edge, so a
+false loop closure pulls it as hard as a true one.  Here its rotation step is solved with graduated
+non-convexity instead, the schedule of :mod:`posegraph.optimizer.gnc` on linear solves:
+
+1. the relaxed rotations with every weight 1; ``r2_k = kappa_k |R_j - R_i Z_k|_F^2`` at their
+   projections onto SO(d) (``kappa_k`` the chordal rotation weight: for small angles and isotropic
+   information ``r2 = theta^2 / sigma^2``, the rotation part of the whitened residual);
+2. ``mu0`` from those residuals (``gnc.initial_mu``), then repeat: TLS weights (``gnc.tls_weights``),
+   known inliers at 1; the relaxation again with ``kappa_k`` scaled by the weights; until the weights
+   are binary (within 1e-4), the weighted cost changes by less than 1e-5 relative, or 100 stages;
+   ``mu <- 1.4 mu``;
+3. the chordal translations with the edges kept (weight >= 0.5) only.
+
+The threshold on ``r2`` is the GNC threshold scaled to the rotation's degrees of freedom,
+``c2 chi2_inv(0.99, r) / chi2_inv(0.99, f)`` with ``r, f = 3, 6`` (3D) or ``1, 3`` (2D): 11.3449 and 6.6349 at
+the defaults.  Rejected edges keep a weight of ``FLOOR`` in the linear solves so that a vertex held
+only by them stays determinate.  The weights are a start only: GNC on the full problem decides.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from posegraph.graph import PoseGraph
+
+from .gnc import CHI2_99, MU_MIN, initial_mu, tls_weights
+from .initialise import _EdgeSystem, chordal, chordal_rotations, rotation_weights
+
+__all__ = ["CHI2_ROTATION", "FLOOR", "RobustStart", "rotation_threshold", "rotation_r2", "robust_chordal"]
+
+CHI2_ROTATION = {3: 11.344866730144373, 1: 6.6348966010212145}  # chi2_inv(0.99, dof) of a rotation's dof
+FLOOR = 1e-9  # the weight a rejected edge keeps in the linear solves
+MAX_STAGES = 100
+MU_STEP = 1.4
+RELATIVE_COST_TOL = 1e-5
+WEIGHTS_TOL = 1e-4
+
+
+@dataclass(frozen=True)
+class RobustStart:
+    """Start poses (n, d+1, d+1), the rotation stage's weights (m,) and its stage count."""
+
+    poses: np.ndarray
+    weights: np.ndarray
+    stages: int
+
+
+def rotation_threshold(c2: float, dim: int) -> float:
+    """The threshold on the chordal rotation residual for GNC's ``c2`` on a graph of ``dim`` 2 or 3."""
+    rot, full = (3, 6) if dim == 3 else (1, 3)
+    return c2 * CHI2_ROTATION[rot] / CHI2_99[full]
+
+
+def rotation_r2(graph: PoseGraph, rotations: np.ndarray, kappa: np.ndarray | None = None) -> np.ndarray:
+    """``kappa_k |R_j - R_i Z_k|_F^2`` (m,) at rotations (n, d, d)."""
+    d = graph.dim
+    kappa = rotation_weights(graph) if kappa is None else kappa
+    diff = rotations[graph.edge_j] - rotations[graph.edge_i] @ graph.measured[:, :d, :d]
+    return kappa * np.einsum("kab,kab->k", diff, diff)
+
+
+def robust_chordal(graph: PoseGraph, anchors: np.ndarray, known: np.ndarray, c2: float) -> RobustStart:
+    """GNC-TLS on the chordal rotations, then the chordal translations over the kept edges.
+
+    ``anchors``: the vertices that keep their poses; ``known`` (k,): edge indices held at weight 1;
+    ``c2``: GNC's threshold on the full whitened residual (scaled by :func:`rotation_threshold`).
+    Poses non-finite where a system is singular (the caller checks)."""
+    d, n, m = graph.dim, graph.num_vertices, graph.num_edges
+    free = np.ones(n, dtype=bool)
+    free[anchors] = False
+    system = _EdgeSystem(n, d, free, graph.edge_i, graph.edge_j)
+    kappa = rotation_weights(graph)
+    c2_rot = rotation_threshold(c2, d)
+
+    def solve(weights: np.ndarray) -> np.ndarray | None:
+        rotations = chordal_rotations(graph, system, None, np.maximum(weights, FLOOR))
+        if rotations is not None:
+            rotations[~free] = graph.poses[~free, :d, :d]
+        return rotations
+
+    weights = np.ones(m)
+    rotations = solve(weights)
+    stages = 0
+    if rotations is None:
+        return RobustStart(np.full_like(graph.poses, np.nan), weights, stages)
+    r2 = rotation_r2(graph, rotations, kappa)
+    mu = initial_mu(r2, c2_rot)
+    prev = np.inf
+    while mu >= MU_MIN and stages < MAX_STAGES:
+        weights = tls_weights(r2, mu, c2_rot)
+        weights[known] = 1.0
+        nxt = solve(weights)
+        if nxt is None:
+            break
+        rotations, stages = nxt, stages + 1
+        r2 = rotation_r2(graph, rotations, kappa)
+        cost = float(weights @ r2)
+        if np.all(np.abs(weights - np.round(weights)) <= WEIGHTS_TOL) or abs(cost - prev) < RELATIVE_COST_TOL * max(
+            prev, 1e-7
+        ):
+            break
+        prev, mu = cost, mu * MU_STEP
+    kept = np.where(weights >= 0.5, 1.0, FLOOR)
+    kept[known] = 1.0
+    poses = chordal(graph, anchors, None, kept, rotations)
+    return RobustStart(poses, weights, stages)
