@@ -213,3 +213,13 @@ def test_operations_jacobians_in_every_chart(c):
     np.testing.assert_allclose(i2, f2, atol=TOL)
     if c.name == "barfoot":  # the sheet's A(alpha, xi) itself
         np.testing.assert_allclose(i2, se3.interp_jacobian(0.3, se3.log(tj @ se3.inverse(ti))), atol=1e-14)
+
+
+def test_the_parsers_names_are_the_charts():
+    """names.py (what the CLI's parsers read without building the charts) lists the exponential charts in
+    order, and every alias names a chart."""
+    from posegraph.conventions import charts, names
+
+    assert tuple(charts.CHARTS) == names.EXPONENTIAL_CHARTS
+    assert charts.ALIASES is names.ALIASES
+    assert set(names.ALIASES.values()) <= set(charts.ALL_CHARTS)

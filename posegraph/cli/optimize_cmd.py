@@ -102,7 +102,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="stop when the cost decreases by less than TOL relative (default 1e-8)",
     )
     add_information(p)
-    from ..conventions import ALIASES, CHARTS
+    from ..conventions.names import ALIASES, EXPONENTIAL_CHARTS
 
     p.add_argument(
         "--covariances",
@@ -112,7 +112,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--chart",
         default="barfoot",
-        choices=(*CHARTS, *ALIASES),
+        choices=(*EXPONENTIAL_CHARTS, *ALIASES),
         metavar="NAME",
         help="chart of --covariances: barfoot (left, [rho, phi]; default), gtsam (right, [omega, v]), "
         "sophus = manif = jaxlie (right, [v, omega]), left-rot (left, [omega, v])",
@@ -221,13 +221,13 @@ def run(args: argparse.Namespace) -> int:
 
 def _write(args: argparse.Namespace, graph, result, cov=None) -> None:
     """The optimised graph, the report, the plot and the covariances: all or none."""
-    from ..conventions import chart
     from ..io.atomic import json_bytes
     from ..io.g2o import encode_g2o
 
     named = [("--output", args.output), ("--report", args.report), ("--plot", args.plot)]
     with outputs(args, *named, ("--covariances", args.covariances)) as out:
         if args.covariances:
+            from ..conventions import chart
             from ..io.covariances import encode_covariances
 
             out.write(3, encode_covariances(args.covariances, graph.ids, cov, chart(args.chart).name))

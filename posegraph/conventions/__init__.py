@@ -13,26 +13,37 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from . import charts, checks, jacobian_check, operations, quaternion_charts
-from .charts import *  # noqa: F403  (the names of charts.__all__)
-from .checks import *  # noqa: F403  (the names of checks.__all__)
-from .jacobian_check import *  # noqa: F403  (the names of jacobian_check.__all__)
-
-__all__ = [
-    *charts.__all__,
-    *checks.__all__,
-    *jacobian_check.__all__,
-    "quaternion_charts",
+# every submodule loads on first use (a parser reads ``names`` alone: the charts are not built for it)
+_SUBMODULES = (
+    "charts",
+    "checks",
+    "jacobian_check",
     "operations",
-    "formulas",  # noqa: F405  (on first use)
-    "libraries",  # noqa: F405  (on first use)
-    "variants",  # noqa: F405  (on first use)
-]
-
-_LAZY = ("formulas", "libraries", "variants")  # the table and its checks, and the optimiser (GTSAM): on first use
+    "quaternion_charts",
+    "names",
+    "formulas",
+    "libraries",
+    "variants",
+)
+_REEXPORTED = ("charts", "checks", "jacobian_check")  # their public names are this package's
 
 
 def __getattr__(name: str) -> Any:
-    if name in _LAZY:
+    if name in _SUBMODULES:
         return importlib.import_module(f"{__name__}.{name}")
+    if name == "__all__":
+        return [n for module in _REEXPORTED for n in __getattr__(module).__all__] + [
+            "quaternion_charts",
+            "operations",
+            "names",
+            "formulas",
+            "libraries",
+            "variants",
+        ]
+    for module in _REEXPORTED:
+        found = __getattr__(module)
+        if name in found.__all__:
+            value = getattr(found, name)
+            globals()[name] = value
+            return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -61,6 +61,7 @@ from ..lie import se3
 from ..lie.charts import SWAP
 from . import _ops
 from ._base import BaseChart
+from .names import ALIASES
 from .quaternion_charts import G2O_ROTATION_SCALE, G2O_SCALING, QUATERNION_CHARTS
 
 __all__ = [
@@ -169,14 +170,6 @@ _ROTATION_FIRST_2D = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]
 """The SE(3) exponential charts (they have SE(2) counterparts)."""
 ALL_CHARTS: dict[str, BaseChart] = {**CHARTS, **QUATERNION_CHARTS}
 """Every chart: the exponential ones, then Ceres' and g2o's."""
-ALIASES = {
-    "manif": "sophus",
-    "jaxlie": "sophus",
-    "left": "barfoot",
-    "right": "sophus",
-    "posegraph": "barfoot",
-    "ceres-eigen": "ceres",
-}
 
 
 def chart(name: str) -> BaseChart:
