@@ -315,3 +315,30 @@ def test_readmission_refuses_an_edge_that_pushes_a_kept_one_over_the_threshold()
     assert readmitted == [] and result is start and iterations == 1
     np.testing.assert_array_equal(out_weights, weights)
     assert problem.tried == [(1.0, 1.0, 0.0)]
+
+
+def test_the_variance_factor_is_one_where_the_information_is_the_noise(synth, gnc_result):
+    """Synthetic noise drawn from the information: the kept edges' a posteriori variance factor is 1 within
+    5 standard deviations of its chi-square (sqrt(2 / r), r the redundancy); no note then."""
+    robust = gnc_result.robust
+    g = synth.graph
+    r = 6 * (int((robust.weights >= 0.5).sum()) - (g.num_vertices - 1))
+    assert abs(robust.variance_factor - 1.0) < 5 * np.sqrt(2.0 / r)
+    assert robust.to_dict()["variance_factor"] == robust.variance_factor
+    assert not any("variance factor" in note for note in gnc_result.notes)
+
+
+def test_information_far_weaker_than_the_noise_is_noted(synth):
+    """The same graph with every information matrix divided by 1e4: the variance factor is 1e-4 of the
+    calibrated one at the same result, and the note says so and points to a threshold in the graph's units."""
+    from dataclasses import replace as dc_replace
+
+    from posegraph.optimizer.gnc import variance_factor
+
+    weak = dc_replace(synth.graph, information=synth.graph.information * 1e-4)
+    result = solve(weak, init="file", gnc=GncParams())
+    factor = result.robust.variance_factor
+    calibrated = variance_factor(edge_r2(synth.graph, result.poses), result.robust.weights, weak.num_vertices - 1, 6)
+    assert factor == pytest.approx(1e-4 * calibrated, rel=1e-12)
+    (note,) = [n for n in result.notes if "variance factor" in n]
+    assert f"{factor:.3g}" in note and "weaker" in note and "gnc:THRESH" in note

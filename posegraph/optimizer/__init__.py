@@ -68,6 +68,7 @@ from .result import TERMINATIONS, Iteration, ProgressCallback, Rejection, Result
 BACKENDS = ("posegraph", "gtsam", "gtsam-custom")
 BACKEND_ALIASES = {"document": "posegraph"}
 INITS = ("auto", "file", "chordal", "spanning-tree")
+VARIANCE_FACTOR_RANGE = (1e-2, 1e2)  # GNC notes a kept set whose variance factor is outside (1 when calibrated)
 ROBUST = ("none", "huber:K", "cauchy:K", "gnc", "gnc:THRESH")
 
 __all__ = [
@@ -151,6 +152,26 @@ def _initial(
     return graph.poses, "file", notes, file_cost
 
 
+def _start(
+    graph: PoseGraph,
+    init: str,
+    loss: RobustLoss | None,
+    factors: Sequence[FactorSet],
+    gnc: GncParams | None,
+    backend: str,
+    gauge: Sequence[int] | None,
+) -> tuple[np.ndarray, str, list[str], float | None]:
+    """``_initial``, but ``auto`` with GNC: posegraph's (3D) from ``_gnc_start``, GTSAM's from the file."""
+    gnc_auto = gnc is not None and init == "auto"  # chordal and tree starts would use the outlier edges
+    poses, used, notes, file_cost = _initial(graph, "file" if gnc_auto else init, loss, factors)
+    if gnc_auto and backend == "posegraph" and graph.dim == 3:
+        gauge_start = graph.gauge_vertices() if gauge is None else np.asarray(gauge, dtype=np.intp)
+        poses, used = _gnc_start(graph, gauge_start, gnc, factors, notes)
+    elif gnc_auto:
+        notes.append("auto with GNC: the file's poses (a chordal or spanning-tree start would use every edge)")
+    return poses, used, notes, file_cost
+
+
 def _gnc_start(
     graph: PoseGraph, gauge: np.ndarray, gnc: GncParams, factors: Sequence[FactorSet], notes: list[str]
 ) -> tuple[np.ndarray, str]:
@@ -179,6 +200,32 @@ def _gnc_start(
         return guess, "robust-chordal"
     notes.append(f"auto with GNC: the file's start (TLS cost {file_cost:.6g}) over robust chordal ({guess_cost:.6g})")
     return graph.poses, "file"
+
+
+def _with_variance_factor(graph: PoseGraph, result: Result, n_gauge: int, notes: list[str]) -> Rejection:
+    """The GNC result's Rejection with the kept edges' a posteriori variance factor; a note when it is outside
+    ``VARIANCE_FACTOR_RANGE`` (the information then far from what the residuals say, see docs/outliers.md)."""
+    from .gnc import variance_factor
+    from .problem import edge_r2
+
+    robust = result.robust
+    dof = 6 if graph.dim == 3 else 3
+    factor = variance_factor(edge_r2(graph, result.poses), robust.weights, graph.num_vertices - n_gauge, dof)
+    low, high = VARIANCE_FACTOR_RANGE
+    if np.isfinite(factor) and not low <= factor <= high:
+        side = "weaker" if factor < low else "stronger"
+        notes.append(
+            f"GNC: the kept edges' a posteriori variance factor is {factor:.3g}: their information is about "
+            f"{max(factor, 1 / factor):.3g}x {side} than their residuals say, so the threshold "
+            f"{robust.threshold:.4g} is not the chi-square quantile it is meant to be"
+            + (
+                "; false edges can be fitted within it by bending the graph: a lower threshold, in the graph's "
+                "own units, separates them (--robust gnc:THRESH, see docs/outliers.md)"
+                if factor < low
+                else ""
+            )
+        )
+    return replace(robust, variance_factor=factor)
 
 
 def _check_gnc(backend: str, loss: RobustLoss | None, optimizer: str, gnc: GncParams | None) -> None:
@@ -247,13 +294,7 @@ def solve(
     if optimizer == "gnc" and gnc is None:
         gnc = GncParams()
     start = time.perf_counter()
-    gnc_auto = gnc is not None and init == "auto"  # chordal and tree starts would use the outlier edges
-    poses, used, notes, file_cost = _initial(graph, "file" if gnc_auto else init, loss, factors)
-    if gnc_auto and backend == "posegraph" and graph.dim == 3:
-        gauge_start = graph.gauge_vertices() if gauge is None else np.asarray(gauge, dtype=np.intp)
-        poses, used = _gnc_start(graph, gauge_start, gnc, factors, notes)
-    elif gnc_auto:
-        notes.append("auto with GNC: the file's poses (a chordal or spanning-tree start would use every edge)")
+    poses, used, notes, file_cost = _start(graph, init, loss, factors, gnc, backend, gauge)
     init_time = time.perf_counter() - start
     if file_cost is None and used != "file":  # evaluated once: before the run, so that a bad file stops it
         file_cost = graph_cost(graph, None, loss, factors)
@@ -290,6 +331,8 @@ def solve(
         file_cost = result.initial_cost
     if result.final_cost >= result.initial_cost and result.termination not in ("interrupted", "nothing to optimise"):
         notes.append("the optimisation did not reduce the cost")
+    if result.robust is not None:
+        result = replace(result, robust=_with_variance_factor(graph, result, len(gauge), notes))
     return replace(
         result,
         time_s=time.perf_counter() - start,

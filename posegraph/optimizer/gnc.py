@@ -72,6 +72,7 @@ __all__ = [
     "initial_mu",
     "tls_costs",
     "readmit",
+    "variance_factor",
     "run",
     "edge_r2",
 ]
@@ -161,6 +162,16 @@ def tls_costs(r2: np.ndarray, c2: float, known: np.ndarray) -> np.ndarray:
     cost = 0.5 * np.minimum(r2, c2)
     cost[known] = 0.5 * np.asarray(r2)[known]
     return cost
+
+
+def variance_factor(r2: np.ndarray, weights: np.ndarray, n_free: int, dof: int) -> float:
+    """The a posteriori variance factor of the kept edges (weight >= 0.5): ``sum r2 / (dof (m_kept - n_free))``,
+    r2 (m,) at the result, ``n_free`` the poses not held fixed, ``dof`` 6 (3D) or 3 (2D); NaN without
+    redundancy.  1 when the information matches the residuals; far below 1, the information is weaker
+    than the residuals say, and a false edge can be fitted within the threshold by bending the graph."""
+    kept = np.asarray(weights) >= 0.5
+    redundancy = dof * (int(kept.sum()) - n_free)
+    return float(np.sum(np.asarray(r2)[kept]) / redundancy) if redundancy > 0 else float("nan")
 
 
 def _binary(weights: np.ndarray, tol: float) -> bool:

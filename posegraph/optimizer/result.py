@@ -43,6 +43,9 @@ class Rejection:
         mu: the GNC parameter of each reweighted solve, in order (empty: no reweighting was needed).
         inner_iterations: Levenberg-Marquardt iterations over all solves (None where GTSAM does not say).
         readmitted: edges GNC rejected and the consensus check gave back (``gnc.readmit``), in order.
+        variance_factor: the a posteriori variance factor of the kept edges, ``sum r2 / (d m_kept - d n_free)``
+            at the result (d the pose dimension, 6 or 3; NaN without redundancy): 1 when the information
+            matches the residuals (``gnc.variance_factor``).
     """
 
     weights: np.ndarray
@@ -52,6 +55,7 @@ class Rejection:
     mu: tuple[float, ...] = ()
     inner_iterations: int | None = None
     readmitted: tuple[int, ...] = ()
+    variance_factor: float = float("nan")
 
     @property
     def rejected(self) -> np.ndarray:
@@ -69,6 +73,7 @@ class Rejection:
             "mu": list(self.mu),
             "inner_iterations": self.inner_iterations,
             "readmitted_edges": list(self.readmitted),
+            "variance_factor": self.variance_factor if np.isfinite(self.variance_factor) else None,
             "edge_weights": np.asarray(self.weights, dtype=float).tolist(),
         }
 
