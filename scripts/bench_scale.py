@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_solve import GTSAM_SCRIPT, timed  # the one copy of the script and the timer
+from bench_solve import GTSAM_SCRIPT, compile_bytecode, timed  # the one copy of the script and the timer
 
 
 def measure(shape: str, n: int, repeat: int, tmp: Path) -> dict:
@@ -69,6 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     sizes = [int(s) for s in args.sizes.split(",") if s]
     shapes = [s for s in args.shapes.split(",") if s]
+    compile_bytecode()
     print(
         f"{'shape':<8} {'poses':>8} {'edges':>8} {'pg cpu s':>9} {'gt cpu s':>9} {'cpu ratio':>9} {'pg MiB':>8} "
         f"{'gt MiB':>8} {'mem ratio':>9} {'pg cost':>16} {'gtsam cost':>16} {'rel diff':>9}"

@@ -120,6 +120,19 @@ GTSAM_SCRIPT = textwrap.dedent(
 )
 
 
+def compile_bytecode() -> None:
+    """Write the bytecode of posegraph and factors, as ``pip install`` does, so that the timed children
+    start as an installed copy starts (from an editable checkout under PYTHONDONTWRITEBYTECODE, every
+    child would otherwise compile every module it imports: about 70 ms of CPU per process)."""
+    import compileall
+
+    import factors
+    import posegraph
+
+    for package in (posegraph, factors):
+        compileall.compile_dir(os.path.dirname(package.__file__), quiet=1)
+
+
 def timed(argv: list[str]) -> tuple[float, float, str]:
     """(CPU seconds, peak MiB, stdout) of one child process, from the kernel's accounting of it."""
     with tempfile.TemporaryFile() as out:
@@ -136,6 +149,7 @@ def timed(argv: list[str]) -> tuple[float, float, str]:
 def whole_process(names: list[str], info: dict, repeat: int) -> None:
     """Section 5: ``posegraph optimize`` against the GTSAM script, whole processes, A and B in turn."""
     print("5. whole processes: posegraph optimize X -o out.g2o -q against the GTSAM script (median of pairs)")
+    compile_bytecode()
     print(
         f"{'dataset':<15} {'pg cpu s':>8} {'gt cpu s':>8} {'cpu ratio':>9} {'pg MiB':>7} {'gt MiB':>7} "
         f"{'mem ratio':>9} {'pg cost':>14} {'gtsam cost':>14} {'chordal+LM cpu':>14} {'ratio':>6} {'cost':>14}"

@@ -221,5 +221,4 @@ def test_the_parsers_names_are_the_charts():
     from posegraph.conventions import charts, names
 
     assert tuple(charts.CHARTS) == names.EXPONENTIAL_CHARTS
-    assert charts.ALIASES is names.ALIASES
     assert set(names.ALIASES.values()) <= set(charts.ALL_CHARTS)

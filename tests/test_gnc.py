@@ -338,7 +338,47 @@ def test_information_far_weaker_than_the_noise_is_noted(synth):
     weak = dc_replace(synth.graph, information=synth.graph.information * 1e-4)
     result = solve(weak, init="file", gnc=GncParams())
     factor = result.robust.variance_factor
-    calibrated = variance_factor(edge_r2(synth.graph, result.poses), result.robust.weights, weak.num_vertices - 1, 6)
+    g = synth.graph
+    calibrated = variance_factor(
+        edge_r2(g, result.poses), result.robust.weights, g.edge_i, g.edge_j, g.num_vertices, [0], 6
+    )
     assert factor == pytest.approx(1e-4 * calibrated, rel=1e-12)
     (note,) = [n for n in result.notes if "variance factor" in n]
     assert f"{factor:.3g}" in note and "weaker" in note and "gnc:THRESH" in note
+
+
+def test_the_variance_factor_counts_the_free_poses_of_each_kept_piece():
+    """Redundancy = dof (kept edges - free poses), a piece of the kept edges without a fixed pose having one
+    pose fewer (its gauge): poses 0-1-2 (0 fixed) with 4 kept edges, poses 3-4 floating with 2, one edge
+    rejected: 6 (6 - (5 - 1 - 1)) = 18."""
+    from posegraph.optimizer.gnc import variance_factor
+
+    i = np.array([0, 1, 0, 0, 3, 3, 2])
+    j = np.array([1, 2, 2, 2, 4, 4, 3])
+    weights = np.array([1, 1, 1, 1, 1, 1, 0.0])
+    r2 = np.array([1, 2, 3, 4, 5, 6, 1000.0])
+    assert variance_factor(r2, weights, i, j, 5, np.array([0]), 6) == pytest.approx(21 / 18, rel=1e-15)
+    assert np.isnan(variance_factor(r2[:2], weights[:2], i[:2], j[:2], 3, np.array([0]), 6))  # no redundancy
+
+
+def test_a_graph_that_fits_exactly_has_variance_factor_zero_and_no_note():
+    poses = np.tile(np.eye(4), (4, 1, 1))
+    poses[:, 0, 3] = np.arange(4.0)
+    step = np.eye(4)
+    step[0, 3] = 1.0
+    close = np.eye(4)
+    close[0, 3] = 3.0
+    from posegraph.graph import PoseGraph
+
+    graph = PoseGraph(
+        dim=3,
+        ids=np.arange(4),
+        poses=poses,
+        edge_i=np.array([0, 1, 2, 0]),
+        edge_j=np.array([1, 2, 3, 3]),
+        measured=np.stack([step, step, step, close]),
+        information=np.tile(np.eye(6), (4, 1, 1)),
+    )
+    result = solve(graph, init="file", gnc=GncParams())
+    assert result.robust.variance_factor == 0.0
+    assert not any("variance factor" in note for note in result.notes)

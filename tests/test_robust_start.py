@@ -16,7 +16,7 @@ from posegraph.optimizer import GncParams, solve
 from posegraph.optimizer.gnc import CHI2_99, default_threshold, initial_mu, known_inlier_edges, tls_costs
 from posegraph.optimizer.initialise import chordal
 from posegraph.optimizer.problem import edge_r2
-from posegraph.optimizer.robust_start import CHI2_ROTATION, robust_chordal, rotation_r2, rotation_threshold
+from posegraph.optimizer.robust_start import robust_chordal, rotation_r2, rotation_threshold
 
 vectors = st.lists(st.floats(-3.0, 3.0), min_size=3, max_size=3).map(np.array)
 
@@ -47,14 +47,14 @@ def test_rotation_r2_is_the_chordal_distance_over_sigma(phi_i, phi_j, phi_z, sig
 
 
 def test_rotation_threshold_is_the_chi2_quantile():
-    """CHI2_ROTATION[k] is chi2_inv(0.99, k) (40-digit regularised incomplete gamma); the default GNC threshold
-    maps onto it, and a user's threshold scales it in proportion."""
+    """CHI2_99[k] is chi2_inv(0.99, k) (40-digit regularised incomplete gamma); the default GNC threshold
+    maps onto the rotation's (3 dof in 3D, 1 in 2D), and a user's threshold scales it in proportion."""
     mpmath.mp.dps = 40
-    for k, x in CHI2_ROTATION.items():
+    for k, x in CHI2_99.items():
         assert float(mpmath.gammainc(k / 2, 0, x / 2, regularized=True)) == pytest.approx(0.99, abs=1e-15)
-    assert rotation_threshold(default_threshold(3), 3) == pytest.approx(CHI2_ROTATION[3], rel=1e-15)
-    assert rotation_threshold(default_threshold(2), 2) == pytest.approx(CHI2_ROTATION[1], rel=1e-15)
-    assert rotation_threshold(2 * CHI2_99[6], 3) == pytest.approx(2 * CHI2_ROTATION[3], rel=1e-15)
+    assert rotation_threshold(default_threshold(3), 3) == pytest.approx(CHI2_99[3], rel=1e-15)
+    assert rotation_threshold(default_threshold(2), 2) == pytest.approx(CHI2_99[1], rel=1e-15)
+    assert rotation_threshold(2 * CHI2_99[6], 3) == pytest.approx(2 * CHI2_99[3], rel=1e-15)
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +68,7 @@ def test_the_robust_start_drops_the_false_rotations_and_beats_the_chordal_guess(
     synth, graph, outliers = torus
     known = known_inlier_edges(graph.ids, graph.edge_i, graph.edge_j, "odometry")
     c2 = default_threshold(3)
-    start = robust_chordal(graph, np.array([0]), known, c2)
+    start = robust_chordal(graph, np.array([0]), known)
     assert start.stages > 0
     np.testing.assert_array_equal(start.weights[known], 1.0)
     np.testing.assert_array_equal(start.poses[0], graph.poses[0])  # the anchor keeps its pose, bit for bit
@@ -102,6 +102,9 @@ def test_gnc_auto_recovers_the_outliers_from_a_start_at_the_origin(shape, n_pose
     assert any(note.startswith("auto with GNC: robust chordal") for note in result.notes)
     np.testing.assert_array_equal(np.sort(result.robust.rejected), outliers)
     known = known_inlier_edges(graph.ids, graph.edge_i, graph.edge_j, "odometry")
-    start = robust_chordal(graph, graph.gauge_vertices(), known, default_threshold(3)).poses
-    mu0 = initial_mu(edge_r2(graph, start), default_threshold(3))  # at the start: no least-squares solve before
+    start = robust_chordal(graph, graph.gauge_vertices(), known).poses
+    mu0 = initial_mu(edge_r2(graph, start), default_threshold(3))
     assert result.robust.mu[0] == pytest.approx(mu0, rel=1e-12)
+    # the stages: the reweighted solves and the polish (and one for the readmission), no least-squares solve
+    assert result.iterations == len(result.robust.mu) + 1 + bool(result.robust.readmitted)
+    assert result.file_cost == pytest.approx(tls_costs(edge_r2(graph), default_threshold(3), known).sum(), rel=1e-12)

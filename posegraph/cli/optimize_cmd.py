@@ -73,9 +73,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--init",
         default=INITS[0],
         choices=INITS,
-        help="initial guess: auto (chordal when it costs less than the file's poses; with --robust gnc in 3D, the "
-        "robust chordal guess when its TLS cost is lower), the file's poses, the chordal relaxation, or edges "
-        "composed along a spanning tree",
+        help="initial guess: auto (chordal when it costs less than the file's poses; with --robust gnc, 3D, "
+        "posegraph backend: the robust chordal guess when its TLS cost is lower), the file's poses, the chordal "
+        "relaxation, or edges composed along a spanning tree",
     )
     p.add_argument(
         "--robust",

@@ -166,7 +166,7 @@ def _start(
     poses, used, notes, file_cost = _initial(graph, "file" if gnc_auto else init, loss, factors)
     if gnc_auto and backend == "posegraph" and graph.dim == 3:
         gauge_start = graph.gauge_vertices() if gauge is None else np.asarray(gauge, dtype=np.intp)
-        poses, used = _gnc_start(graph, gauge_start, gnc, factors, notes)
+        poses, used, file_cost = _gnc_start(graph, gauge_start, gnc, factors, notes)
     elif gnc_auto:
         notes.append("auto with GNC: the file's poses (a chordal or spanning-tree start would use every edge)")
     return poses, used, notes, file_cost
@@ -174,45 +174,46 @@ def _start(
 
 def _gnc_start(
     graph: PoseGraph, gauge: np.ndarray, gnc: GncParams, factors: Sequence[FactorSet], notes: list[str]
-) -> tuple[np.ndarray, str]:
+) -> tuple[np.ndarray, str, float]:
     """GNC's ``auto`` start: the file's poses or the robust chordal guess (the ``gauge`` vertices keep their
-    poses), whichever has the lower TLS cost; a note says which."""
-    from .gnc import tls_costs
+    poses), whichever has the lower TLS cost (a note says which); and the file's TLS cost."""
+    from .gnc import tls_cost
     from .problem import edge_r2
     from .robust_start import robust_chordal
 
     c2 = gnc.c2(graph.dim)
     known = known_inlier_edges(graph.ids, graph.edge_i, graph.edge_j, gnc.known_inliers)
 
-    def tls_cost(poses: np.ndarray) -> float:
-        extra = float(sum(f.cost(poses) for f in factors))
-        return float(np.sum(tls_costs(edge_r2(graph, poses), c2, known))) + extra
+    def cost(poses: np.ndarray) -> float:
+        return tls_cost(edge_r2(graph, poses), c2, known, factors, poses)
 
-    file_cost = tls_cost(graph.poses)
+    file_cost = cost(graph.poses)
     try:
-        guess = robust_chordal(graph, gauge, known, c2).poses
+        guess = robust_chordal(graph, gauge, known, gnc).poses
     except (RuntimeError, np.linalg.LinAlgError) as exc:  # as chordal_or_tree: the file's poses, with a note
         notes.append(f"robust chordal start failed ({' '.join(str(exc).split())[:120]}); the file's poses instead")
-        return graph.poses, "file"
-    guess_cost = tls_cost(guess) if np.isfinite(guess).all() else np.inf
+        return graph.poses, "file", file_cost
+    guess_cost = cost(guess) if np.isfinite(guess).all() else np.inf
     if guess_cost < file_cost:
         notes.append(f"auto with GNC: robust chordal (TLS cost {guess_cost:.6g}) over the file's ({file_cost:.6g})")
-        return guess, "robust-chordal"
+        return guess, "robust-chordal", file_cost
     notes.append(f"auto with GNC: the file's start (TLS cost {file_cost:.6g}) over robust chordal ({guess_cost:.6g})")
-    return graph.poses, "file"
+    return graph.poses, "file", file_cost
 
 
-def _with_variance_factor(graph: PoseGraph, result: Result, n_gauge: int, notes: list[str]) -> Rejection:
+def _with_variance_factor(graph: PoseGraph, result: Result, gauge: np.ndarray, notes: list[str]) -> Rejection:
     """The GNC result's Rejection with the kept edges' a posteriori variance factor; a note when it is outside
-    ``VARIANCE_FACTOR_RANGE`` (the information then far from what the residuals say, see docs/outliers.md)."""
-    from .gnc import variance_factor
+    ``VARIANCE_FACTOR_RANGE`` (the information then far from what the residuals say, see docs/outliers.md);
+    none when the kept edges fit exactly (factor 0)."""
+    from .gnc import edge_dof, variance_factor
     from .problem import edge_r2
 
     robust = result.robust
-    dof = 6 if graph.dim == 3 else 3
-    factor = variance_factor(edge_r2(graph, result.poses), robust.weights, graph.num_vertices - n_gauge, dof)
+    r2 = edge_r2(graph, result.poses)
+    n = graph.num_vertices
+    factor = variance_factor(r2, robust.weights, graph.edge_i, graph.edge_j, n, gauge, edge_dof(graph.dim))
     low, high = VARIANCE_FACTOR_RANGE
-    if np.isfinite(factor) and not low <= factor <= high:
+    if np.isfinite(factor) and factor > 0 and not low <= factor <= high:
         side = "weaker" if factor < low else "stronger"
         notes.append(
             f"GNC: the kept edges' a posteriori variance factor is {factor:.3g}: their information is about "
@@ -332,7 +333,7 @@ def solve(
     if result.final_cost >= result.initial_cost and result.termination not in ("interrupted", "nothing to optimise"):
         notes.append("the optimisation did not reduce the cost")
     if result.robust is not None:
-        result = replace(result, robust=_with_variance_factor(graph, result, len(gauge), notes))
+        result = replace(result, robust=_with_variance_factor(graph, result, gauge, notes))
     return replace(
         result,
         time_s=time.perf_counter() - start,

@@ -56,6 +56,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from factors import BetweenFactors, FactorSet
+from posegraph.graph import connected_components
 
 from .params import LMParams
 from .problem import edge_r2
@@ -66,11 +67,13 @@ __all__ = [
     "KNOWN_INLIERS",
     "INLIER_PROBABILITY",
     "CHI2_99",
+    "edge_dof",
     "default_threshold",
     "known_inlier_edges",
     "tls_weights",
     "initial_mu",
     "tls_costs",
+    "tls_cost",
     "readmit",
     "variance_factor",
     "run",
@@ -79,7 +82,7 @@ __all__ = [
 
 KNOWN_INLIERS = ("odometry", "none")
 INLIER_PROBABILITY = 0.99
-CHI2_99 = {6: 16.811893829770927, 3: 11.344866730144373}  # chi2_inv(0.99, dof), as GTSAM's Chi2inv
+CHI2_99 = {6: 16.811893829770927, 3: 11.344866730144373, 1: 6.6348966010212145}  # chi2_inv(0.99, dof), GTSAM's
 MU_MIN = 1e-6  # GTSAM's floor on mu0
 STAGE_RELATIVE_TOL = 1e-5  # the inner solves' relative tolerance before the last (GTSAM LM's default)
 FIRST_RELATIVE_TOL = 1e-3  # the first (all weights 1) solve's: its result only sets the first weights
@@ -121,9 +124,14 @@ class GncParams:
         return default_threshold(dim) if self.threshold is None else float(self.threshold)
 
 
+def edge_dof(dim: int) -> int:
+    """The dimension of an edge's residual: 6 for 3D graphs, 3 for 2D."""
+    return 6 if dim == 3 else 3
+
+
 def default_threshold(dim: int) -> float:
     """chi2_inv(0.99, 6) for 3D graphs, chi2_inv(0.99, 3) for 2D."""
-    return CHI2_99[6 if dim == 3 else 3]
+    return CHI2_99[edge_dof(dim)]
 
 
 def known_inlier_edges(ids: np.ndarray, edge_i: np.ndarray, edge_j: np.ndarray, mode: str) -> np.ndarray:
@@ -164,13 +172,28 @@ def tls_costs(r2: np.ndarray, c2: float, known: np.ndarray) -> np.ndarray:
     return cost
 
 
-def variance_factor(r2: np.ndarray, weights: np.ndarray, n_free: int, dof: int) -> float:
-    """The a posteriori variance factor of the kept edges (weight >= 0.5): ``sum r2 / (dof (m_kept - n_free))``,
-    r2 (m,) at the result, ``n_free`` the poses not held fixed, ``dof`` 6 (3D) or 3 (2D); NaN without
-    redundancy.  1 when the information matches the residuals; far below 1, the information is weaker
-    than the residuals say, and a false edge can be fitted within the threshold by bending the graph."""
+def tls_cost(r2: np.ndarray, c2: float, known: np.ndarray, factors: Sequence[FactorSet], poses: np.ndarray) -> float:
+    """The TLS cost of a run: the edges' (``tls_costs`` of r2 (m,)) plus the extra factors' at ``poses``."""
+    return float(np.sum(tls_costs(r2, c2, known))) + float(sum(f.cost(poses) for f in factors))
+
+
+def variance_factor(
+    r2: np.ndarray, weights: np.ndarray, i: np.ndarray, j: np.ndarray, n: int, fixed: np.ndarray, dof: int
+) -> float:
+    """The a posteriori variance factor of the kept edges (weight >= 0.5), ``sum r2 / redundancy``, edges only.
+
+    r2 (m,) at the result; edges (i, j) (m,) over n poses, ``fixed`` the poses held; ``dof`` 6 (3D) or
+    3 (2D).  The redundancy is ``dof`` times the kept edges less the free poses, where each connected
+    piece of the kept edges without a fixed pose has one pose's worth of freedom fewer (its gauge); NaN
+    without redundancy.  1 when the information matches the residuals; far below 1, the information is
+    weaker than the residuals say, and a false edge can be fitted within the threshold by bending the graph."""
     kept = np.asarray(weights) >= 0.5
-    redundancy = dof * (int(kept.sum()) - n_free)
+    labels = connected_components(n, i[kept], j[kept])
+    held = np.zeros(n, dtype=bool)
+    held[np.asarray(fixed, dtype=np.intp)] = True
+    pieces = np.unique(labels).size - np.unique(labels[held]).size  # pieces without a fixed pose
+    unknowns = n - int(held.sum()) - pieces
+    redundancy = dof * (int(kept.sum()) - unknowns)
     return float(np.sum(np.asarray(r2)[kept]) / redundancy) if redundancy > 0 else float("nan")
 
 
@@ -199,8 +222,7 @@ class _Problem:
         return np.einsum("mi,mi->m", r, r)
 
     def tls_cost(self, poses: np.ndarray, c2: float, known: np.ndarray) -> float:
-        extra = float(sum(f.cost(poses) for f in self.factors))
-        return float(np.sum(tls_costs(self.r2(poses), c2, known))) + extra
+        return tls_cost(self.r2(poses), c2, known, self.factors, poses)
 
     def solve(self, weights: np.ndarray, start: np.ndarray | None, params: LMParams | None = None) -> Result:
         """LM to convergence with the edges reweighted by ``weights`` (m,), from ``start`` (None: the given poses),
@@ -278,7 +300,7 @@ def run(
         stage(result)
     mu = initial_mu(problem.r2(poses), c2)
     termination = _first_termination(mu, unknown, result)
-    prev_cost = np.inf if robust_start else result.final_cost
+    prev_cost = None if robust_start else result.final_cost  # None: no cost to compare the first stage with
     while termination is None:
         mus.append(mu)
         weights = tls_weights(problem.r2(result.poses), mu, c2)
@@ -357,12 +379,14 @@ def _first_termination(mu: float, unknown: np.ndarray, result: Result) -> str | 
     return None
 
 
-def _termination(gnc: GncParams, weights: np.ndarray, result: Result, prev_cost: float, count: int) -> str | None:
+def _termination(
+    gnc: GncParams, weights: np.ndarray, result: Result, prev_cost: float | None, count: int
+) -> str | None:
     """GTSAM's checkConvergence (cost, binary weights) and its iteration limit, after a reweighted solve."""
     if result.termination == "interrupted":
         return "interrupted"
     cost = result.final_cost
-    if abs(cost - prev_cost) / max(prev_cost, COST_FLOOR) < gnc.relative_cost_tol:
+    if prev_cost is not None and abs(cost - prev_cost) / max(prev_cost, COST_FLOOR) < gnc.relative_cost_tol:
         return "converged: GNC cost"
     if _binary(weights, gnc.weights_tol):
         return "converged: GNC weights binary"

@@ -45,7 +45,7 @@ import numpy as np
 from posegraph.graph import PoseGraph, compose_from_edges
 from posegraph.lie.rotations import nearest_rotation
 
-__all__ = ["PULL", "rotation_weights", "chordal", "spanning_tree", "chordal_or_tree"]
+__all__ = ["PULL", "EdgeSystem", "rotation_weights", "chordal", "chordal_rotations", "spanning_tree", "chordal_or_tree"]
 
 PULL = 1e-12  # weight of the pull towards the file's poses, relative to the largest weight (fallback only)
 
@@ -62,7 +62,7 @@ def _known_moved(
     return rhs
 
 
-class _EdgeSystem:
+class EdgeSystem:
     """Least squares ``sum_k |a_i[k] x_i + a_j[k] x_j - b[k]|^2`` over x (n, d), d rows per edge, on one
     structure: a JacobianFactor per edge with a free end (both free: binary), built once with zeros;
     ``fill`` writes a system's numbers into them in place (the known ends moved to the right-hand side)."""
@@ -222,7 +222,7 @@ def chordal(
         anchors = np.array(graph.fixed if graph.fixed else [0])
     free[anchors] = False
     i, j = graph.edge_i, graph.edge_j
-    system = _EdgeSystem(n, d, free, i, j)
+    system = EdgeSystem(n, d, free, i, j)
     if rotations is None:
         rotations = chordal_rotations(graph, system, notes, weights)
         if rotations is None:
@@ -247,7 +247,7 @@ def chordal(
     return poses
 
 
-def _solve(system: _EdgeSystem, known: np.ndarray) -> np.ndarray | None:
+def _solve(system: EdgeSystem, known: np.ndarray) -> np.ndarray | None:
     """The filled system's solution (n, d) (known where not free), or None when Cholesky finds it
     indeterminate."""
     x = known.copy()
@@ -263,7 +263,7 @@ def _solve(system: _EdgeSystem, known: np.ndarray) -> np.ndarray | None:
 
 
 def chordal_rotations(
-    graph: PoseGraph, system: _EdgeSystem, notes: list[str] | None = None, weights: np.ndarray | None = None
+    graph: PoseGraph, system: EdgeSystem, notes: list[str] | None = None, weights: np.ndarray | None = None
 ) -> np.ndarray | None:
     """Step 1: the relaxed rotations projected onto SO(d) (n, d, d), the free ones; None if not finite.
     ``weights`` (m,): each edge's kappa scaled by it (None: 1).

@@ -43,8 +43,8 @@ class Rejection:
         mu: the GNC parameter of each reweighted solve, in order (empty: no reweighting was needed).
         inner_iterations: Levenberg-Marquardt iterations over all solves (None where GTSAM does not say).
         readmitted: edges GNC rejected and the consensus check gave back (``gnc.readmit``), in order.
-        variance_factor: the a posteriori variance factor of the kept edges, ``sum r2 / (d m_kept - d n_free)``
-            at the result (d the pose dimension, 6 or 3; NaN without redundancy): 1 when the information
+        variance_factor: the a posteriori variance factor of the kept edges at the result, ``sum r2 /
+            redundancy`` (edges only, extra factors aside; NaN without redundancy): 1 when the information
             matches the residuals (``gnc.variance_factor``).
     """
 

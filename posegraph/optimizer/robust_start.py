@@ -9,8 +9,8 @@ non-convexity instead, the schedule of :mod:`posegraph.optimizer.gnc` on linear 
    information ``r2 = theta^2 / sigma^2``, the rotation part of the whitened residual);
 2. ``mu0`` from those residuals (``gnc.initial_mu``), then repeat: TLS weights (``gnc.tls_weights``),
    known inliers at 1; the relaxation again with ``kappa_k`` scaled by the weights; until the weights
-   are binary (within 1e-4), the weighted cost changes by less than 1e-5 relative, or 100 stages;
-   ``mu <- 1.4 mu``;
+   are binary (within ``weights_tol``), the weighted cost changes by less than ``relative_cost_tol``,
+   or ``max_iterations`` stages; ``mu <- mu_step mu`` (the ``GncParams`` of the run);
 3. the chordal translations with the edges kept (weight >= 0.5) only.
 
 The threshold on ``r2`` is the GNC threshold scaled to the rotation's degrees of freedom,
@@ -27,17 +27,12 @@ import numpy as np
 
 from posegraph.graph import PoseGraph
 
-from .gnc import CHI2_99, MU_MIN, initial_mu, tls_weights
-from .initialise import _EdgeSystem, chordal, chordal_rotations, rotation_weights
+from .gnc import CHI2_99, COST_FLOOR, MU_MIN, GncParams, edge_dof, initial_mu, tls_weights
+from .initialise import EdgeSystem, chordal, chordal_rotations, rotation_weights
 
-__all__ = ["CHI2_ROTATION", "FLOOR", "RobustStart", "rotation_threshold", "rotation_r2", "robust_chordal"]
+__all__ = ["FLOOR", "RobustStart", "rotation_threshold", "rotation_r2", "robust_chordal"]
 
-CHI2_ROTATION = {3: 11.344866730144373, 1: 6.6348966010212145}  # chi2_inv(0.99, dof) of a rotation's dof
 FLOOR = 1e-9  # the weight a rejected edge keeps in the linear solves
-MAX_STAGES = 100
-MU_STEP = 1.4
-RELATIVE_COST_TOL = 1e-5
-WEIGHTS_TOL = 1e-4
 
 
 @dataclass(frozen=True)
@@ -51,8 +46,7 @@ class RobustStart:
 
 def rotation_threshold(c2: float, dim: int) -> float:
     """The threshold on the chordal rotation residual for GNC's ``c2`` on a graph of ``dim`` 2 or 3."""
-    rot, full = (3, 6) if dim == 3 else (1, 3)
-    return c2 * CHI2_ROTATION[rot] / CHI2_99[full]
+    return c2 * CHI2_99[3 if dim == 3 else 1] / CHI2_99[edge_dof(dim)]
 
 
 def rotation_r2(graph: PoseGraph, rotations: np.ndarray, kappa: np.ndarray | None = None) -> np.ndarray:
@@ -63,18 +57,21 @@ def rotation_r2(graph: PoseGraph, rotations: np.ndarray, kappa: np.ndarray | Non
     return kappa * np.einsum("kab,kab->k", diff, diff)
 
 
-def robust_chordal(graph: PoseGraph, anchors: np.ndarray, known: np.ndarray, c2: float) -> RobustStart:
+def robust_chordal(
+    graph: PoseGraph, anchors: np.ndarray, known: np.ndarray, gnc: GncParams | None = None
+) -> RobustStart:
     """GNC-TLS on the chordal rotations, then the chordal translations over the kept edges.
 
     ``anchors``: the vertices that keep their poses; ``known`` (k,): edge indices held at weight 1;
-    ``c2``: GNC's threshold on the full whitened residual (scaled by :func:`rotation_threshold`).
-    Poses non-finite where a system is singular (the caller checks)."""
+    ``gnc``: the threshold (on the full whitened residual, scaled by :func:`rotation_threshold`) and the
+    schedule (None: the defaults).  Poses non-finite where a system is singular (the caller checks)."""
+    gnc = GncParams() if gnc is None else gnc
     d, n, m = graph.dim, graph.num_vertices, graph.num_edges
     free = np.ones(n, dtype=bool)
     free[anchors] = False
-    system = _EdgeSystem(n, d, free, graph.edge_i, graph.edge_j)
+    system = EdgeSystem(n, d, free, graph.edge_i, graph.edge_j)
     kappa = rotation_weights(graph)
-    c2_rot = rotation_threshold(c2, d)
+    c2_rot = rotation_threshold(gnc.c2(d), d)
 
     def solve(weights: np.ndarray) -> np.ndarray | None:
         rotations = chordal_rotations(graph, system, None, np.maximum(weights, FLOOR))
@@ -89,21 +86,21 @@ def robust_chordal(graph: PoseGraph, anchors: np.ndarray, known: np.ndarray, c2:
         return RobustStart(np.full_like(graph.poses, np.nan), weights, stages)
     r2 = rotation_r2(graph, rotations, kappa)
     mu = initial_mu(r2, c2_rot)
-    prev = np.inf
-    while mu >= MU_MIN and stages < MAX_STAGES:
-        weights = tls_weights(r2, mu, c2_rot)
-        weights[known] = 1.0
-        nxt = solve(weights)
-        if nxt is None:
+    prev: float | None = None
+    while mu >= MU_MIN and stages < gnc.max_iterations:
+        trial = tls_weights(r2, mu, c2_rot)
+        trial[known] = 1.0
+        nxt = solve(trial)
+        if nxt is None:  # singular: the last solved weights and rotations stand
             break
-        rotations, stages = nxt, stages + 1
+        weights, rotations, stages = trial, nxt, stages + 1
         r2 = rotation_r2(graph, rotations, kappa)
         cost = float(weights @ r2)
-        if np.all(np.abs(weights - np.round(weights)) <= WEIGHTS_TOL) or abs(cost - prev) < RELATIVE_COST_TOL * max(
-            prev, 1e-7
-        ):
+        if np.all(np.abs(weights - np.round(weights)) <= gnc.weights_tol):
             break
-        prev, mu = cost, mu * MU_STEP
+        if prev is not None and abs(cost - prev) < gnc.relative_cost_tol * max(prev, COST_FLOOR):
+            break
+        prev, mu = cost, mu * gnc.mu_step
     kept = np.where(weights >= 0.5, 1.0, FLOOR)
     kept[known] = 1.0
     poses = chordal(graph, anchors, None, kept, rotations)
