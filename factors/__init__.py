@@ -6,11 +6,21 @@ left-perturbation Jacobians (m, k, 6, 6) in one numpy pass).  They depend on
 of them into a GTSAM graph as ``gtsam.CustomFactor``.
 """
 
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
 from .base import FactorSet, Linearization
 from .between import BetweenFactors, PriorFactors
-from .interpolation import InterpolatedBetweenFactors, InterpolationFactors
 from .loss import Cauchy, Huber, parse_loss
-from .motion import ConstantVelocityFactors, motion_sqrt_information
+
+_LAZY = {  # the smoothing's factors, loaded on first use (a pose graph needs the between factors only)
+    "InterpolationFactors": "interpolation",
+    "InterpolatedBetweenFactors": "interpolation",
+    "ConstantVelocityFactors": "motion",
+    "motion_sqrt_information": "motion",
+}
 
 __all__ = [
     "FactorSet",
@@ -25,3 +35,9 @@ __all__ = [
     "Cauchy",
     "parse_loss",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -167,6 +167,13 @@ def test_bernoulli_and_faulhaber_numbers() -> None:
         Fraction(0),
         Fraction(1, 42),
     ]
+    # every one to B_79 exactly, against mpmath's (B_1 = -1/2 in both)
+    import mpmath
+
+    from posegraph.lie._scalar import bernoulli_numbers
+
+    assert bernoulli_numbers(80) == [Fraction(*map(int, mpmath.bernfrac(k))) for k in range(80)]
+    assert [bernoulli_numbers(k) for k in range(3)] == [[], [Fraction(1)], [Fraction(1), Fraction(-1, 2)]]
     # at whole alpha, F_n(alpha) = sum_{k < alpha} k^n
     for n in range(6):
         for a in range(1, 5):

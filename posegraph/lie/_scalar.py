@@ -25,11 +25,27 @@ _TRUNCATION = 1e-20
 
 
 def bernoulli_numbers(n: int) -> list[Fraction]:
-    """Bernoulli numbers B_0..B_{n-1} as exact fractions, with B_1 = -1/2."""
-    b: list[Fraction] = []
-    for m in range(n):
-        s = sum((Fraction(factorial(m + 1), factorial(k) * factorial(m + 1 - k)) * b[k] for k in range(m)), Fraction(0))
-        b.append((Fraction(1) - s) / (m + 1) if m == 0 else -s / (m + 1))
+    """Bernoulli numbers B_0..B_{n-1} as exact fractions, with B_1 = -1/2.
+
+    From the tangent numbers T_k (integers, Brent and Harvey's in-place recurrence, "Fast computation
+    of Bernoulli, Tangent and Secant numbers", 2011): ``B_2k = (-1)^(k-1) 2k T_k / (4^k (4^k - 1))``;
+    the odd ones past B_1 are 0.  Integer arithmetic only, a few hundred operations at n = 42."""
+    half = (n - 1) // 2  # B_2 .. B_2half
+    t = [0] * (half + 1)
+    if half >= 1:
+        t[1] = 1
+    for k in range(2, half + 1):
+        t[k] = (k - 1) * t[k - 1]
+    for k in range(2, half + 1):
+        for j in range(k, half + 1):
+            t[j] = (j - k) * t[j - 1] + (j - k + 2) * t[j]
+    b = [Fraction(0)] * n
+    if n > 0:
+        b[0] = Fraction(1)
+    if n > 1:
+        b[1] = Fraction(-1, 2)
+    for k in range(1, half + 1):
+        b[2 * k] = Fraction((-1) ** (k - 1) * 2 * k * t[k], 4**k * (4**k - 1))
     return b
 
 

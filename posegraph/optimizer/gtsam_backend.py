@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import os
 import re
-import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import replace
@@ -213,6 +212,7 @@ def _hold_gauge(graph: PoseGraph, gauge: np.ndarray, best: gtsam.Values) -> gtsa
 def _optimize_counted(opt) -> tuple[gtsam.Values, int | None]:
     """``opt.optimize()`` and its outer iteration count, read from GTSAM's summary on the C++ stdout."""
     import sys
+    import tempfile
 
     sys.stdout.flush()
     saved = os.dup(1)
