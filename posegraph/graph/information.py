@@ -73,7 +73,7 @@ class Diagnosis:
     @property
     def broken(self) -> np.ndarray:
         """Indices of every matrix ``clip`` changes (indefinite or singular), sorted."""
-        return np.union1d(self.indefinite, self.singular)
+        return np.sort(np.concatenate([self.indefinite, self.singular]))  # disjoint
 
     @property
     def ok(self) -> bool:

@@ -209,7 +209,10 @@ class PoseGraph:
         free = np.ones(int(labels.max(initial=-1)) + 1, dtype=bool)
         free[labels[fixed]] = False
         first = np.unique(labels, return_index=True)[1]
-        return np.union1d(fixed, first[free]).astype(np.intp)
+        held = np.zeros(labels.size, dtype=bool)
+        held[fixed] = True
+        held[first[free]] = True
+        return np.flatnonzero(held).astype(np.intp)
 
     def sqrt_information(self) -> np.ndarray:
         """Upper-triangular R with R^T R = Omega, (m, k, k), by batched Cholesky."""

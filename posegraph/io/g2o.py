@@ -589,7 +589,8 @@ def _read_information(
     info_modes.check_mode(mode)
     finite = np.isfinite(read).all(axis=(1, 2))
     diagnosis = info_modes.diagnose(np.where(finite[:, None, None], read, 0.0))
-    broken = np.setdiff1d(diagnosis.broken, np.flatnonzero(~finite))
+    broken = diagnosis.broken
+    broken = broken[finite[broken]]
     if mode == "strict" and broken.size:
         raise InputError(name, int(e_k[broken[0]]) + 1, _broken_summary(read, broken, e_k, ends, upper, "strict"))
     if not finite.all() or diagnosis.empty.size or mode == "strict":

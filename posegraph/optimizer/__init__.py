@@ -134,7 +134,7 @@ def _initial(
     gauge = graph.gauge_vertices()
     if init == "file":
         return graph.poses, "file", [], None
-    loops = graph.num_edges - (graph.num_vertices - len(np.unique(graph.components())))
+    loops = graph.num_edges - (graph.num_vertices - (int(graph.components().max(initial=-1)) + 1))
     if init == "spanning-tree" or (init == "auto" and loops <= 0 and not factors):
         notes = (
             ["auto: no loop closures, so the edges composed along the tree are the optimum"] if init == "auto" else []

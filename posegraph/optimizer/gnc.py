@@ -191,7 +191,9 @@ def variance_factor(
     labels = connected_components(n, i[kept], j[kept])
     held = np.zeros(n, dtype=bool)
     held[np.asarray(fixed, dtype=np.intp)] = True
-    pieces = np.unique(labels).size - np.unique(labels[held]).size  # pieces without a fixed pose
+    anchored = np.zeros(int(labels.max(initial=-1)) + 1, dtype=bool)  # labels 0 .. c-1
+    anchored[labels[held]] = True
+    pieces = int(np.count_nonzero(~anchored))  # pieces without a fixed pose
     unknowns = n - int(held.sum()) - pieces
     redundancy = dof * (int(kept.sum()) - unknowns)
     return float(np.sum(np.asarray(r2)[kept]) / redundancy) if redundancy > 0 else float("nan")

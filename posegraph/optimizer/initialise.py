@@ -325,7 +325,9 @@ def spanning_tree(graph: PoseGraph, gauge: np.ndarray) -> np.ndarray:
     """
     n = graph.num_vertices
     gauge = np.asarray(gauge, dtype=np.intp)
-    order = np.concatenate([gauge, np.setdiff1d(np.arange(n), gauge)])  # the gauge first: compose's known poses
+    rest = np.ones(n, dtype=bool)
+    rest[gauge] = False
+    order = np.concatenate([gauge, np.flatnonzero(rest)])  # the gauge first: compose's known poses
     position = np.empty(n, dtype=np.intp)
     position[order] = np.arange(n)
     tree = compose_from_edges(graph.poses[gauge], n, position[graph.edge_i], position[graph.edge_j], graph.measured)
