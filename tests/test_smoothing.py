@@ -341,3 +341,70 @@ def test_nanosecond_times_resample_exactly():
     r = quiet_smooth(traj, SmoothOptions(resample_dt=0.1))
     assert r.trajectory.stamps_ns[0] == ns[0]
     assert np.all(np.diff(r.trajectory.stamps_ns) == 100_000_000)
+
+
+# ------------------------------------------------- chunks: the same bits ---
+
+
+def _problem(relative: bool):
+    """A smoothing problem (factor sets, keyframe start, fixed poses) of 1,001 poses."""
+    from posegraph.smoothing.model import build_factors
+
+    t, truth = handheld(duration=10, rate=100, seed=3)
+    z = add_noise(truth, 0.01, np.radians(1.0), seed=4)
+    noise, _ = nz.estimate_noise([(t, z)], relative)
+    tau = keyframe_times(t, 7)
+    return build_factors(t, z, tau, noise), interpolate_keyframes(t, z, tau), (0,) if relative else ()
+
+
+@pytest.mark.parametrize("relative", [False, True])
+@pytest.mark.parametrize("chart", ["right", "left"])
+def test_the_solver_in_chunks_gives_the_same_bits(monkeypatch, relative, chart):
+    """LevenbergMarquardt linearises and costs CHUNK factors at a time: at 97 (chunks of every size, the last
+    one short) every number it makes and hands GTSAM is the one-pass number, bit for bit."""
+    from posegraph.optimizer import lm
+
+    factor_sets, start, fixed = _problem(relative)
+    assert all(len(fs) <= lm.CHUNK for fs in factor_sets)  # one pass at the default
+    plain = lm.LevenbergMarquardt(factor_sets, start, fixed=fixed, chart=chart)
+    lins_plain = plain.linearize(start)
+    cost_plain = plain.cost(start)
+    monkeypatch.setattr(lm, "CHUNK", 97)
+    chunked = lm.LevenbergMarquardt(factor_sets, start, fixed=fixed, chart=chart)
+    assert chunked.cost(start) == cost_plain
+    for a, b in zip(lins_plain, chunked.linearize(start)):
+        for name in ("keys", "residual", "jacobians", "cost"):
+            assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), name
+    for pa, pb in zip(plain._plans, chunked._plans):  # the numbers GTSAM is given
+        for ga, gb in zip(pa, pb):
+            assert all(np.array_equal(x, y) for x, y in zip(ga.a_views, gb.a_views))
+            assert all(np.array_equal(x, y) for x, y in zip(ga.b_views, gb.b_views))
+    rb = chunked.run()
+    monkeypatch.setattr(lm, "CHUNK", 32768)
+    ra = lm.LevenbergMarquardt(factor_sets, start, fixed=fixed, chart=chart).run()
+    assert ra.poses.tobytes() == rb.poses.tobytes()
+    assert [h.cost for h in ra.history] == [h.cost for h in rb.history]
+    assert ra.termination == rb.termination
+
+
+def test_chunked_costs_are_the_factor_sets_costs(monkeypatch):
+    from posegraph.optimizer import lm
+
+    monkeypatch.setattr(lm, "CHUNK", 50)
+    factor_sets, start, _ = _problem(False)
+    for fs in factor_sets:
+        assert lm.chunked_costs(fs, start).tobytes() == fs.costs(start).tobytes()
+
+
+def test_interpolation_in_chunks_gives_the_same_bits(monkeypatch):
+    from posegraph.smoothing import model
+
+    rng = np.random.default_rng(5)
+    tau = np.cumsum(rng.uniform(0.1, 0.3, 40))
+    keyframes = se3.exp(rng.normal(size=(40, 6)))
+    t = np.sort(rng.uniform(tau[0] - 0.2, tau[-1] + 0.2, 1000))
+    whole = interpolate_keyframes(tau, keyframes, t)
+    monkeypatch.setattr(model, "CHUNK", 33)
+    assert interpolate_keyframes(tau, keyframes, t).tobytes() == whole.tobytes()
+    j, alpha = segments(tau, t)
+    assert whole.tobytes() == se3.interpolate(keyframes[j], keyframes[j + 1], alpha).tobytes()

@@ -473,3 +473,27 @@ def test_write_is_atomic_and_refuses_non_finite(tmp_path):
     assert target.read_text() == "old\n"
     write_trajectory(traj, target)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o.tum"]
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_lines_made_in_chunks_are_the_lines_made_at_once(monkeypatch, fmt):
+    """Canonical lines are made a chunk at a time: any chunk size writes the same text (kept lines, changed
+    poses, EuRoC's columns, times from the source text)."""
+    from posegraph.io import trajectory_write
+
+    rng = np.random.default_rng(11)
+    n = 23
+    traj = Trajectory(1305031102.175304 + np.cumsum(rng.uniform(0.01, 0.2, n)), random_poses(rng, n), "tum")
+    times = side(traj.timestamps) if fmt in ("kitti", "g2o") else None
+    read = parse(format_trajectory(traj, fmt), fmt, times)
+    poses = read.poses.copy()
+    poses[::3, :3, 3] += 0.25  # every third pose moved: lines kept and lines made, interleaved
+    moved = read.with_poses(poses)
+    cases = [(moved, None), (traj, fmt)]
+    if fmt == "euroc":
+        cases.append((replace(moved, columns=rng.normal(size=(n, 2))), None))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        whole = [format_trajectory(t, f) for t, f in cases]
+        monkeypatch.setattr(trajectory_write, "LINES_AT_ONCE", 4)
+        assert [format_trajectory(t, f) for t, f in cases] == whole

@@ -80,6 +80,7 @@ __all__ = [
 
 EUROC_HEADER = "#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z []"
 PLANAR_TOL = 1e-9  # a pose written to a 2D g2o file with z, or a tilt, beyond this: named in a warning
+LINES_AT_ONCE = 65536  # canonical lines made per chunk (their numbers' texts are dropped chunk by chunk)
 _EUROC_MIN = 8
 _BLANKS = str.maketrans("\t\r\v\f", "    ")  # what the readers turn into blanks for parsing
 # where the translation and the rotation are among the numbers of a line (after its time or id)
@@ -113,7 +114,8 @@ def format_trajectory(traj: Trajectory, format: str | None = None, *, time_text:
     out = replace(traj, columns=None) if drop else traj
     newline = _newline(traj)
     ends = [newline] * redo.size if at is None else src.ends(at[redo].tolist())
-    lines = [line + end for line, end in zip(_canonical(out, fmt, redo, same, fields, time_text), ends)]
+    lines = _canonical(out, fmt, redo, same, fields, time_text, ends)
+    del fields, ends  # the source's number texts (a few per pose): not needed for the rest
     if redo.size == len(traj):
         texts = lines
     else:
@@ -222,7 +224,7 @@ def _fill_reprs(cells: np.ndarray, values: np.ndarray) -> np.ndarray:
     """``cells`` (object) with ``repr`` of ``values`` where a cell is None."""
     empty = np.equal(cells, None)
     if empty.any():
-        cells[empty] = np.array([repr(v) for v in values[empty].tolist()], dtype=object)
+        cells[empty] = np.array(list(map(repr, values[empty].tolist())), dtype=object)
     return cells
 
 
@@ -238,30 +240,44 @@ def _column_cells(traj: Trajectory, rows: np.ndarray, fields: Fields | None) -> 
 
 
 def _canonical(
-    traj: Trajectory, fmt: str, rows: np.ndarray, same: np.ndarray, fields: Fields | None, time_text
+    traj: Trajectory, fmt: str, rows: np.ndarray, same: np.ndarray, fields: Fields | None, time_text, ends: list[str]
 ) -> list[str]:
-    """The lines of poses ``rows`` in the format's own form (see the module notes)."""
+    """The lines of poses ``rows`` in the format's own form (see the module notes), each with its line end
+    ``ends`` (r,); made ``LINES_AT_ONCE`` at a time, so that only one chunk's number texts exist at once."""
     if not rows.size:
         return []
-    cells = _number_cells(traj, fmt, rows, same, fields).tolist()
+    heads = _heads(traj, fmt, rows, fields, time_text)
+    out: list[str] = []
+    for lo in range(0, rows.size, LINES_AT_ONCE):
+        part, hi = rows[lo : lo + LINES_AT_ONCE], lo + LINES_AT_ONCE
+        cells = _number_cells(traj, fmt, part, same, fields).tolist()
+        if fmt == "euroc":
+            extra = _column_cells(traj, part, fields)
+            bodies = [",".join(c[:3] + [c[6], c[3], c[4], c[5]] + x) for c, x in zip(cells, extra)]
+        else:
+            bodies = [" ".join(c) for c in cells]
+        out += [h + b + e for h, b, e in zip(heads[lo:hi], bodies, ends[lo:hi])]
+    return out
+
+
+def _heads(traj: Trajectory, fmt: str, rows: np.ndarray, fields: Fields | None, time_text) -> list[str]:
+    """What the lines of poses ``rows`` start with before their numbers: TUM's time and a blank, g2o's tag
+    and id, EuRoC's nanoseconds and a comma (KITTI: nothing)."""
     if fmt == "kitti":
-        return [" ".join(c) for c in cells]
+        return [""] * rows.size
     if fmt == "tum":
         seconds = seconds_texts(traj, time_text, fields)[0]
-        return [f"{seconds[k]} " + " ".join(c) for k, c in zip(rows.tolist(), cells)]
+        return [seconds[k] + " " for k in rows.tolist()]
     if fmt == "g2o":
-        return [f"VERTEX_SE3:QUAT {k} " + " ".join(c) for k, c in zip(rows.tolist(), cells)]
+        return [f"VERTEX_SE3:QUAT {k} " for k in rows.tolist()]
     ns, rounded = nanoseconds(traj, time_text, fields)
     if rounded:
         warn(
             f"{traj.source}: {rounded} times have digits beyond the nanosecond: EuRoC's integer nanoseconds "
             "hold them rounded to the nearest one",
-            stacklevel=4,
+            stacklevel=5,
         )
-    extra = _column_cells(traj, rows, fields)
-    return [
-        f"{ns[k]}," + ",".join(c[:3] + [c[6], c[3], c[4], c[5]] + x) for k, c, x in zip(rows.tolist(), cells, extra)
-    ]
+    return [f"{ns[k]}," for k in rows.tolist()]
 
 
 # ---------------------------------------------------------------- the lines ---
@@ -408,7 +424,7 @@ def _format_g2o(traj: Trajectory) -> str:
     rows = np.arange(len(traj))
     fields = source_fields(traj)
     newline = _newline(traj)
-    return "".join(line + newline for line in _canonical(traj, "g2o", rows, _unchanged(traj, "g2o"), fields, None))
+    return "".join(_canonical(traj, "g2o", rows, _unchanged(traj, "g2o"), fields, None, [newline] * rows.size))
 
 
 def _planar(traj: Trajectory) -> np.ndarray:

@@ -61,7 +61,9 @@ ORDERINGS = {
     "natural": "NaturalGaussianFactorGraph",
 }
 
-__all__ = ["LevenbergMarquardt", "CHARTS", "RETRACTIONS", "ORDERINGS"]
+__all__ = ["LevenbergMarquardt", "CHARTS", "RETRACTIONS", "ORDERINGS", "CHUNK", "chunked_costs"]
+
+CHUNK = 32768  # factors linearised at a time: (CHUNK, k, 6, 6) temporaries of tens of MB, not gigabytes
 
 
 @dataclass
@@ -133,6 +135,41 @@ def _plan(factor_set: FactorSet, variable: np.ndarray) -> list[_Group]:
             b_views.append(f.getb())
         groups.append(_Group(rows, keys, select, bounds, a_views, b_views, factors))
     return groups
+
+
+def _chunks(m: int) -> list[slice]:
+    """Consecutive slices of at most CHUNK rows covering range(m)."""
+    return [slice(lo, min(lo + CHUNK, m)) for lo in range(0, m, CHUNK)]
+
+
+def chunked_costs(factor_set: FactorSet, poses: np.ndarray) -> np.ndarray:
+    """``factor_set.costs(poses)`` (m,), computed CHUNK factors at a time."""
+    m = len(factor_set)
+    if m <= CHUNK:
+        return factor_set.costs(poses)
+    out = np.empty(m)
+    for part in _chunks(m):
+        out[part] = factor_set.take(part).costs(poses)
+    return out
+
+
+def _write_jacobians(group: _Group, jacobians: np.ndarray) -> None:
+    """Copy a group's rows of ``jacobians`` (m, k, 6, 6) into its JacobianFactors' A buffers (slots to
+    columns; the stacked rows of factors on the same poses), about CHUNK rows at a time."""
+    bounds = group.bounds.tolist()  # JacobianFactor f holds rows bounds[f]:bounds[f + 1] of the group
+    count = len(group.a_views)
+    per = max(1, CHUNK * count // max(1, len(group.rows)))  # JacobianFactors per chunk
+    for f0 in range(0, count, per):
+        f1 = min(f0 + per, count)
+        lo, hi = bounds[f0], bounds[f1]
+        h = jacobians[group.rows[lo:hi]]  # (g, k, 6, 6)
+        if group.select is None:
+            a = np.swapaxes(h, 1, 2).reshape(hi - lo, 6, -1)
+        else:
+            a = np.einsum("gsq,gsij->giqj", group.select[lo:hi], h).reshape(hi - lo, 6, -1)
+        width = a.shape[2]
+        for f in range(f0, f1):
+            group.a_views[f][...] = a[bounds[f] - lo : bounds[f + 1] - lo].reshape(-1, width)
 
 
 def _blocks(group: _Group, rows: np.ndarray) -> list[np.ndarray]:
@@ -275,27 +312,42 @@ class LevenbergMarquardt:
 
     # -- the same in the working frame ---------------------------------------
     def _cost(self, poses: np.ndarray) -> float:
-        return float(sum(fs.cost(poses) for fs in self._factor_sets))
+        """Per set ``float(np.sum(costs))`` (``FactorSet.cost``), the costs CHUNK factors at a time."""
+        return float(sum(float(np.sum(chunked_costs(fs, poses))) for fs in self._factor_sets))
 
     def _linearize(self, poses: np.ndarray) -> list[Linearization]:
         """Write the whitened system at ``poses`` into the graph's buffers; return the linearisations."""
+        self._lins = []  # the last system's arrays go before the new ones are made
         lins = []
         for fs, plan in zip(self._factor_sets, self._plans):
-            lin = fs.linearize(poses)
-            if self.chart == "right":  # H_right = H_left Ad(T) for each touched pose
-                lin = replace(lin, jacobians=lin.jacobians @ se3.adjoint(poses[lin.keys]))
-            lins.append(lin)
+            lin = self._linearize_set(fs, poses)
             for group in plan:
-                h = lin.jacobians[group.rows]  # (g, k, 6, 6)
-                if group.select is None:
-                    a = np.swapaxes(h, 1, 2).reshape(len(group.rows), 6, -1)
-                else:
-                    a = np.einsum("gsq,gsij->giqj", group.select, h).reshape(len(group.rows), 6, -1)
-                for a_view, a_f in zip(group.a_views, _blocks(group, a)):
-                    a_view[...] = a_f
+                _write_jacobians(group, lin.jacobians)
+            lins.append(lin)
         self._lins = lins
         self._write_rhs([-lin.residual for lin in lins])
         return lins
+
+    def _linearize_set(self, fs: FactorSet, poses: np.ndarray) -> Linearization:
+        """One set's linearisation, the Jacobians (m, k, 6, 6) in the solver's chart, CHUNK factors at a time
+        (every number of a factor depends on its own row only: the same bits as in one pass)."""
+        m = len(fs)
+        if m <= CHUNK:
+            lin = fs.linearize(poses)
+            if self.chart == "right":  # H_right = H_left Ad(T) for each touched pose
+                lin = replace(lin, jacobians=lin.jacobians @ se3.adjoint(poses[lin.keys]))
+            return lin
+        keys = fs.keys
+        residual, cost = np.empty((m, 6)), np.empty(m)
+        jacobians = np.empty((m, keys.shape[1], 6, 6))
+        for part in _chunks(m):
+            lin = fs.take(part).linearize(poses)
+            residual[part], cost[part] = lin.residual, lin.cost
+            if self.chart == "right":
+                np.matmul(lin.jacobians, se3.adjoint(poses[lin.keys]), out=jacobians[part])
+            else:
+                jacobians[part] = lin.jacobians
+        return Linearization(keys, residual, jacobians, cost)
 
     def _write_rhs(self, rhs: Sequence[np.ndarray]) -> None:
         for values, plan in zip(rhs, self._plans):

@@ -35,6 +35,7 @@ from .noise import NoiseModel
 __all__ = ["MIN_KEYFRAMES", "split_pieces", "keyframe_times", "segments", "interpolate_keyframes", "build_factors"]
 
 MIN_KEYFRAMES = 3
+CHUNK = 32768  # poses interpolated at a time: temporaries of a few MB instead of the whole trajectory's
 
 
 def split_pieces(t: np.ndarray, max_gap: float) -> list[slice]:
@@ -74,9 +75,16 @@ def segments(tau: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def interpolate_keyframes(tau: np.ndarray, keyframes: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Poses (m, 4, 4) at times t: ``(T_{j+1} T_j^-1)^alpha T_j`` on each time's segment."""
+    """Poses (m, 4, 4) at times t: ``(T_{j+1} T_j^-1)^alpha T_j`` on each time's segment, computed
+    ``CHUNK`` times at a time (each pose depends on its own time only)."""
     j, alpha = segments(tau, t)
-    return se3.interpolate(keyframes[j], keyframes[j + 1], alpha)
+    if alpha.ndim != 1 or alpha.size <= CHUNK:
+        return se3.interpolate(keyframes[j], keyframes[j + 1], alpha)
+    out = np.empty((alpha.size, 4, 4))
+    for lo in range(0, alpha.size, CHUNK):
+        jc = j[lo : lo + CHUNK]
+        out[lo : lo + CHUNK] = se3.interpolate(keyframes[jc], keyframes[jc + 1], alpha[lo : lo + CHUNK])
+    return out
 
 
 def _diagonal(values: np.ndarray, m: int) -> np.ndarray:

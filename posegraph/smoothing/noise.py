@@ -184,6 +184,7 @@ class _Spectrum:
     prods: dict  # per frequency: 'yy', 'uy', 'wy' (n, k), 'uu', 'uw', 'ww', 'd', 'count' (n,)
     bands: dict  # the same (and 'uu', 'uw', 'ww', 'count', 'd') summed over bands about 1% wide
     n: int
+    columns: dict = field(default_factory=dict, repr=False)  # (banded, order, column) -> risk's inputs
 
     @classmethod
     def of(cls, x: np.ndarray, order: int = 2) -> _Spectrum:
@@ -227,8 +228,7 @@ class _Spectrum:
         Sums by einsum, not BLAS: BLAS threads cost far more than these sums on a busy machine.
         """
         src = self.bands if banded else self.prods
-        d = src["d"] ** order
-        yy, uy, wy = (np.ascontiguousarray(src[key][:, column]) for key in ("yy", "uy", "wy"))
+        d, yy, uy, wy = self._inputs(banded, order, column)
         lam = np.asarray(lam, dtype=float)
         g = 1.0 / (1.0 + lam[:, None] * d[None])  # (g, frequencies)
         h = 1.0 - g
@@ -249,6 +249,16 @@ class _Spectrum:
             fit += -2.0 * (c1 * dot(hg, uy) + c2 * dot(hg, wy)) + c1 * c1 * q11 + 2.0 * c1 * c2 * q12 + c2 * c2 * q22
             trace += (a22 * q11 - 2.0 * a12 * q12 + a11 * q22) / det  # tr(S^-1 U^T M^-2 U)
         return fit + 2.0 * sigma**2 * trace - self.n * sigma**2
+
+    def _inputs(self, banded: bool, order: int, column: int) -> tuple[np.ndarray, ...]:
+        """(d^order, yy, uy, wy) (f,) of one column for ``risk``, contiguous: made once, kept for the
+        golden-section search's many calls."""
+        key = (banded, order, column)
+        if key not in self.columns:
+            src = self.bands if banded else self.prods
+            cols = tuple(np.ascontiguousarray(src[name][:, column]) for name in ("yy", "uy", "wy"))
+            self.columns[key] = (src["d"] ** order, *cols)
+        return self.columns[key]
 
     def smooth(self, lam: np.ndarray, order: int) -> np.ndarray:
         """The exactly Whittaker-smoothed series (n, k) for lam (k,)."""

@@ -12,7 +12,8 @@
    amplitude at the frequency where the prior starts smoothing, whose share of
    the motion is then about the noise's); at least three per piece.
 4. The factors (``model.build_factors``) solved by the project's
-   Levenberg-Marquardt (``posegraph.optimizer.lm.LevenbergMarquardt``) in the right
+   Levenberg-Marquardt (``posegraph.optimizer.lm.LevenbergMarquardt``, which
+   evaluates the factors ``lm.CHUNK`` at a time: a million poses in a few GB) in the right
    chart ``T <- T exp(d^)``: its Jacobians hold adjoints of relative poses
    only, so the conditioning does not depend on how far the trajectory runs
    from the solver's centroid frame (tens of kilometres of road).  The start is the input
@@ -284,11 +285,8 @@ def smooth(
 
     solvable = [k for k, (tp, _) in enumerate(data) if tp.size >= MIN_POSES]
     taus = {k: keyframe_times(data[k][0], every, o.keyframe_dt) for k in solvable}
-    starts = {}
-    for k in solvable:
-        tp, zp = data[k]
-        guess = guesses[k] if guesses[k] is not None else zp
-        starts[k] = interpolate_keyframes(tp, guess, taus[k])
+    starts = {k: _start(data[k], guesses[k], taus[k]) for k in solvable}
+    del guesses  # (n, 4, 4) each: only their keyframe poses are needed from here on
     solved = {}
     for k in solvable:
         cb = None if progress is None else (lambda it, k=k: progress(k, len(slices), it))
@@ -302,6 +300,12 @@ def smooth(
     pieces, out = _output(traj, slices, data, taus, solved, o.resample_dt)
     spacing = float(np.median(np.concatenate([np.diff(p.keyframe_times) for p in pieces if p.result is not None])))
     return SmoothResult(out, noise, spacing, every, tuple(pieces), time.perf_counter() - start, tuple(notes))
+
+
+def _start(piece: tuple[np.ndarray, np.ndarray], guess: np.ndarray | None, tau: np.ndarray) -> np.ndarray:
+    """The solver's start (K, 4, 4): the guess (n, 4, 4), else the piece's poses, at the keyframe times tau."""
+    tp, zp = piece
+    return interpolate_keyframes(tp, guess if guess is not None else zp, tau)
 
 
 def _short_pieces(traj: Trajectory, slices: list[slice], max_gap: float) -> list[str]:
@@ -339,7 +343,7 @@ def _output(traj: Trajectory, slices, data, taus, solved, resample_dt: float | N
         result = solved[k][0]
         pieces.append(Piece(s.start, s.stop, taus[k], result.poses, result))
         out_poses.append(interpolate_keyframes(taus[k], result.poses, tq))
-    poses_out = np.concatenate(out_poses)
+    poses_out = out_poses[0] if len(out_poses) == 1 else np.concatenate(out_poses)
     out = traj.with_poses(poses_out) if resample_dt is None else _resampled(traj, np.concatenate(out_t), poses_out)
     return pieces, out
 
