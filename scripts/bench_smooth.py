@@ -30,6 +30,7 @@ process that runs only that method.  Then:
   stack larger than the default 8 MiB there: it is run with the largest allowed).
 
     python scripts/bench_smooth.py [--repeat R] [--quick] [--skip-large]
+    python scripts/bench_smooth.py --million    # 1,000,000 poses on the command line (targets 60 s, 4 GiB)
 """
 
 from __future__ import annotations
@@ -62,6 +63,8 @@ CASES = [
     ("car", 200, 60, 0.01, 1.0, 9),
 ]
 LARGE = ("handheld", 200, 500, 0.01, 1.0, 10)  # 100,001 poses
+MILLION = ("handheld", 200, 5000, 0.01, 1.0, 10)  # 1,000,001 poses
+MILLION_TARGET = (60.0, 4096.0)  # s, MB: posegraph smooth on the command line
 _P = np.array([3, 4, 5, 0, 1, 2])  # [rho, phi] <-> GTSAM's [omega, v]
 
 
@@ -228,12 +231,15 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=3, help="timed runs per figure (median)")
     ap.add_argument("--quick", action="store_true", help="three cases only")
     ap.add_argument("--skip-large", action="store_true", help="skip the 100,000-pose run")
+    ap.add_argument("--million", action="store_true", help="only the 1,000,000-pose command-line run")
     ap.add_argument("--child", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
         print(json.dumps(child(json.loads(args.child))))
         return 0
 
+    if args.million:
+        return report_million(million_case())
     cases = [CASES[0], CASES[3], CASES[6]] if args.quick else CASES
     rows, wins, faster = [], 0, 0
     for case in cases:
@@ -364,6 +370,34 @@ def main() -> int:
     return 0
 
 
+def report_million(res: dict) -> int:
+    """The 1,000,000-pose run's table and its verdict against MILLION_TARGET."""
+    cli = res["cli"]
+    print(f"\n{res['n']:,} poses (hand-held, 200 Hz, 5,000 s, 1 cm, 1 deg)\n")
+    print(
+        table(
+            ["method", "poses", "APE cm", "APE deg", "time s", "peak MB"],
+            [
+                ["input", res["n"], f"{100 * res['in'][0]:.3f}", f"{res['in'][1]:.3f}", "", ""],
+                [
+                    "posegraph smooth (command line, files)",
+                    res["n"],
+                    f"{100 * cli['ape'][0]:.3f}",
+                    f"{cli['ape'][1]:.3f}",
+                    f"{cli['time']:.2f}",
+                    f"{cli['peak_mb']:.0f}",
+                ],
+            ],
+        )
+    )
+    ok = cli["time"] < MILLION_TARGET[0] and cli["peak_mb"] < MILLION_TARGET[1]
+    print(
+        f"- {res['n']:,} poses: {cli['time']:.1f} s and {cli['peak_mb']:.0f} MB peak on the command line "
+        f"({'within' if ok else 'OUTSIDE'} {MILLION_TARGET[0]:g} s and {MILLION_TARGET[1] / 1024:g} GiB)."
+    )
+    return 0
+
+
 def clean_case(motion: str, rate: int, decimals: int | None) -> dict:
     """A truth (optionally rounded as a TUM file would be) smoothed with the defaults."""
     import warnings
@@ -396,14 +430,19 @@ def clean_case(motion: str, rate: int, decimals: int | None) -> dict:
 
 
 def large_case() -> dict:
-    from posegraph.io.trajectory import Trajectory, read_trajectory, write_trajectory
-
     t, truth, z = make_case(LARGE)
     small = (LARGE[0], LARGE[1], 60, LARGE[3], LARGE[4], LARGE[5])
     tuned = run_child({"kind": "tune", "case": small})
     # with the default 8 MiB stack GTSAM's WNOA smoother dies of a stack overflow (SIGSEGV) on these
     # 100,001 states (80,001 pass); it is given the largest stack allowed
     wnoa_res = run_child({"kind": "wnoa", "case": LARGE, "repeat": 1, **tuned}, allow_failure=True, big_stack=True)
+    return {"n": t.size, "in": ape(z, truth), "wnoa": wnoa_res, "cli": cli_run(t, truth, z)}
+
+
+def cli_run(t: np.ndarray, truth: np.ndarray, z: np.ndarray) -> dict:
+    """``posegraph smooth IN -o OUT -q`` on the noisy poses z written as TUM: wall s, peak MB, APE of the output."""
+    from posegraph.io.trajectory import Trajectory, read_trajectory, write_trajectory
+
     script = os.path.join(os.path.dirname(sys.executable), "posegraph")
     entry = [script] if os.path.exists(script) else [sys.executable, "-m", "posegraph"]
     with tempfile.TemporaryDirectory() as tmp:
@@ -413,12 +452,14 @@ def large_case() -> dict:
         if proc.returncode != 0:
             raise RuntimeError(proc.stderr)
         out = read_trajectory(dst)
-    return {
-        "n": t.size,
-        "in": ape(z, truth),
-        "wnoa": wnoa_res,
-        "cli": {"time": wall, "peak_mb": peak, "ape": ape(out.poses, truth)},
-    }
+    return {"time": wall, "peak_mb": peak, "ape": ape(out.poses, truth)}
+
+
+def million_case() -> dict:
+    """1,000,001 poses (the large case run for 5,000 s) through the command line only: GTSAM's WNOA
+    smoother is not run at this size (it needs hours here)."""
+    t, truth, z = make_case(MILLION)
+    return {"n": t.size, "in": ape(z, truth), "cli": cli_run(t, truth, z)}
 
 
 if __name__ == "__main__":
