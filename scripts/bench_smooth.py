@@ -395,7 +395,7 @@ def report_million(res: dict) -> int:
         f"- {res['n']:,} poses: {cli['time']:.1f} s and {cli['peak_mb']:.0f} MB peak on the command line "
         f"({'within' if ok else 'OUTSIDE'} {MILLION_TARGET[0]:g} s and {MILLION_TARGET[1] / 1024:g} GiB)."
     )
-    return 0
+    return 0 if ok else 1
 
 
 def clean_case(motion: str, rate: int, decimals: int | None) -> dict:
