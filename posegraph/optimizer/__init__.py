@@ -159,14 +159,14 @@ def _start(
     factors: Sequence[FactorSet],
     gnc: GncParams | None,
     backend: str,
-    gauge: Sequence[int] | None,
+    gauge: np.ndarray,
 ) -> tuple[np.ndarray, str, list[str], float | None]:
-    """``_initial``, but ``auto`` with GNC: posegraph's (3D) from ``_gnc_start``, GTSAM's from the file."""
+    """``_initial``, but ``auto`` with GNC: posegraph's (3D) from ``_gnc_start`` (``gauge`` keeping their
+    poses), GTSAM's from the file."""
     gnc_auto = gnc is not None and init == "auto"  # chordal and tree starts would use the outlier edges
     poses, used, notes, file_cost = _initial(graph, "file" if gnc_auto else init, loss, factors)
     if gnc_auto and backend == "posegraph" and graph.dim == 3:
-        gauge_start = graph.gauge_vertices() if gauge is None else np.asarray(gauge, dtype=np.intp)
-        poses, used, file_cost = _gnc_start(graph, gauge_start, gnc, factors, notes)
+        poses, used, file_cost = _gnc_start(graph, gauge, gnc, factors, notes)
     elif gnc_auto:
         notes.append("auto with GNC: the file's poses (a chordal or spanning-tree start would use every edge)")
     return poses, used, notes, file_cost
@@ -295,13 +295,13 @@ def solve(
     if optimizer == "gnc" and gnc is None:
         gnc = GncParams()
     start = time.perf_counter()
+    gauge = graph.gauge_vertices() if gauge is None else np.asarray(gauge, dtype=np.intp)
     poses, used, notes, file_cost = _start(graph, init, loss, factors, gnc, backend, gauge)
     init_time = time.perf_counter() - start
     if file_cost is None and used != "file":  # evaluated once: before the run, so that a bad file stops it
         file_cost = graph_cost(graph, None, loss, factors)
     if file_cost is not None and not np.isfinite(file_cost):
         raise cost_error(graph, None, "the file's poses", loss, factors)
-    gauge = graph.gauge_vertices() if gauge is None else np.asarray(gauge, dtype=np.intp)
     try:
         if backend == "posegraph" or len(gauge) == graph.num_vertices:  # the latter: nothing to optimise
             from .lm import LevenbergMarquardt

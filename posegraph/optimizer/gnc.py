@@ -71,6 +71,7 @@ __all__ = [
     "default_threshold",
     "known_inlier_edges",
     "tls_weights",
+    "weights_binary",
     "initial_mu",
     "tls_costs",
     "tls_cost",
@@ -199,7 +200,8 @@ def variance_factor(
     return float(np.sum(np.asarray(r2)[kept]) / redundancy) if redundancy > 0 else float("nan")
 
 
-def _binary(weights: np.ndarray, tol: float) -> bool:
+def weights_binary(weights: np.ndarray, tol: float) -> bool:
+    """Every weight (m,) within ``tol`` of 0 or 1 (GNC's convergence on the weights)."""
     return bool(np.all(np.abs(weights - np.round(weights)) <= tol))
 
 
@@ -390,7 +392,7 @@ def _termination(
     cost = result.final_cost
     if prev_cost is not None and abs(cost - prev_cost) / max(prev_cost, COST_FLOOR) < gnc.relative_cost_tol:
         return "converged: GNC cost"
-    if _binary(weights, gnc.weights_tol):
+    if weights_binary(weights, gnc.weights_tol):
         return "converged: GNC weights binary"
     if count >= gnc.max_iterations:
         return "max iterations"

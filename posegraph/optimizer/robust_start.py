@@ -27,7 +27,7 @@ import numpy as np
 
 from posegraph.graph import PoseGraph
 
-from .gnc import CHI2_99, COST_FLOOR, MU_MIN, GncParams, edge_dof, initial_mu, tls_weights
+from .gnc import CHI2_99, COST_FLOOR, MU_MIN, GncParams, edge_dof, initial_mu, tls_weights, weights_binary
 from .initialise import EdgeSystem, chordal, chordal_rotations, rotation_weights
 
 __all__ = ["FLOOR", "RobustStart", "rotation_threshold", "rotation_r2", "robust_chordal"]
@@ -96,7 +96,7 @@ def robust_chordal(
         weights, rotations, stages = trial, nxt, stages + 1
         r2 = rotation_r2(graph, rotations, kappa)
         cost = float(weights @ r2)
-        if np.all(np.abs(weights - np.round(weights)) <= gnc.weights_tol):
+        if weights_binary(weights, gnc.weights_tol):
             break
         if prev is not None and abs(cost - prev) < gnc.relative_cost_tol * max(prev, COST_FLOOR):
             break
