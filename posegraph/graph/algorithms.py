@@ -10,7 +10,7 @@ import numpy as np
 
 from posegraph.lie.rotations import homogeneous_inverse
 
-__all__ = ["connected_components", "compose_from_edges"]
+__all__ = ["connected_components", "compose_from_edges", "tree_edges"]
 
 
 def connected_components(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
@@ -54,7 +54,7 @@ def compose_from_edges(
     """
     k, m = known.shape[0], edge_i.size
     size = measured.shape[-1] if m else known.shape[-1]
-    chosen = _tree_edges(n, k, edge_i, edge_j)
+    chosen = tree_edges(n, k, edge_i, edge_j)
     parent = np.arange(n, dtype=np.intp)
     rel = np.broadcast_to(np.eye(size), (n, size, size)).copy()
     adjacency: list[list[tuple[int, int]]] = [[] for _ in range(n)]
@@ -95,7 +95,7 @@ def compose_from_edges(
     return base[anc] @ rel
 
 
-def _tree_edges(n: int, k: int, edge_i: np.ndarray, edge_j: np.ndarray) -> np.ndarray:
+def tree_edges(n: int, k: int, edge_i: np.ndarray, edge_j: np.ndarray) -> np.ndarray:
     """(m,) mask of the minimum spanning forest's edges, weighted by position, with vertices
     0 .. k-1 merged into one root (batched Boruvka rounds)."""
     m = edge_i.size
