@@ -102,9 +102,14 @@ def test_gnc_auto_recovers_the_outliers_from_a_start_at_the_origin(shape, n_pose
     assert any(note.startswith("auto with GNC: robust chordal") for note in result.notes)
     np.testing.assert_array_equal(np.sort(result.robust.rejected), outliers)
     known = known_inlier_edges(graph.ids, graph.edge_i, graph.edge_j, "odometry")
-    start = robust_chordal(graph, graph.gauge_vertices(), known).poses
-    mu0 = initial_mu(edge_r2(graph, start), default_threshold(3))
+    start = robust_chordal(graph, graph.gauge_vertices(), known)
+    # mu0 over the edges the start kept and the known inliers, not over the ones it rejected
+    considered = start.weights >= 0.5
+    considered[known] = True
+    r2 = edge_r2(graph, start.poses)
+    mu0 = initial_mu(r2[considered], default_threshold(3))
     assert result.robust.mu[0] == pytest.approx(mu0, rel=1e-12)
+    assert mu0 > initial_mu(r2, default_threshold(3))
     # the stages: the reweighted solves and the polish (and one for the readmission), no least-squares solve
     assert result.iterations == len(result.robust.mu) + 1 + bool(result.robust.readmitted)
     assert result.file_cost == pytest.approx(tls_costs(edge_r2(graph), default_threshold(3), known).sum(), rel=1e-12)

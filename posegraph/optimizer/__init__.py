@@ -32,7 +32,9 @@ squared whitened residual), ``huber:K``, ``cauchy:K`` or ``none``.  The
 costs of a GNC run are TLS costs; ``Result.robust`` holds each edge's weight;
 ``auto`` initialisation starts posegraph's GNC (3D) from the file's poses or
 from the robust chordal guess (``robust_start``: GNC on the chordal rotations),
-whichever has the lower TLS cost, and GTSAM's GNC from the file's poses (the
+whichever has the lower TLS cost, then restarts it from the chordal guess over
+the edges it kept while that lowers the TLS cost (``restarts``), and GTSAM's GNC
+from the file's poses (the
 plain chordal and spanning-tree guesses are built from every edge, outliers
 included; GTSAM's GNC begins with a least-squares solve over every edge, which
 would undo a robust start).
@@ -160,23 +162,25 @@ def _start(
     gnc: GncParams | None,
     backend: str,
     gauge: np.ndarray,
-) -> tuple[np.ndarray, str, list[str], float | None]:
+) -> tuple[np.ndarray, str, list[str], float | None, np.ndarray | None]:
     """``_initial``, but ``auto`` with GNC: posegraph's (3D) from ``_gnc_start`` (``gauge`` keeping their
-    poses), GTSAM's from the file."""
+    poses), GTSAM's from the file; and the robust start's weights (m,) when it was taken, else None."""
     gnc_auto = gnc is not None and init == "auto"  # chordal and tree starts would use the outlier edges
     poses, used, notes, file_cost = _initial(graph, "file" if gnc_auto else init, loss, factors)
+    start_weights = None
     if gnc_auto and backend == "posegraph" and graph.dim == 3:
-        poses, used, file_cost = _gnc_start(graph, gauge, gnc, factors, notes)
+        poses, used, file_cost, start_weights = _gnc_start(graph, gauge, gnc, factors, notes)
     elif gnc_auto:
         notes.append("auto with GNC: the file's poses (a chordal or spanning-tree start would use every edge)")
-    return poses, used, notes, file_cost
+    return poses, used, notes, file_cost, start_weights
 
 
 def _gnc_start(
     graph: PoseGraph, gauge: np.ndarray, gnc: GncParams, factors: Sequence[FactorSet], notes: list[str]
-) -> tuple[np.ndarray, str, float]:
+) -> tuple[np.ndarray, str, float, np.ndarray | None]:
     """GNC's ``auto`` start: the file's poses or the robust chordal guess (the ``gauge`` vertices keep their
-    poses), whichever has the lower TLS cost (a note says which); and the file's TLS cost."""
+    poses), whichever has the lower TLS cost (a note says which); the file's TLS cost; the robust start's
+    weights (m,) when it is taken, else None."""
     from .gnc import tls_cost
     from .problem import edge_r2
     from .robust_start import robust_chordal
@@ -189,16 +193,16 @@ def _gnc_start(
 
     file_cost = cost(graph.poses)
     try:
-        guess = robust_chordal(graph, gauge, known, gnc).poses
+        robust = robust_chordal(graph, gauge, known, gnc)
     except (RuntimeError, np.linalg.LinAlgError) as exc:  # as chordal_or_tree: the file's poses, with a note
         notes.append(f"robust chordal start failed ({' '.join(str(exc).split())[:120]}); the file's poses instead")
-        return graph.poses, "file", file_cost
-    guess_cost = cost(guess) if np.isfinite(guess).all() else np.inf
+        return graph.poses, "file", file_cost, None
+    guess_cost = cost(robust.poses) if np.isfinite(robust.poses).all() else np.inf
     if guess_cost < file_cost:
         notes.append(f"auto with GNC: robust chordal (TLS cost {guess_cost:.6g}) over the file's ({file_cost:.6g})")
-        return guess, "robust-chordal", file_cost
+        return robust.poses, "robust-chordal", file_cost, robust.weights
     notes.append(f"auto with GNC: the file's start (TLS cost {file_cost:.6g}) over robust chordal ({guess_cost:.6g})")
-    return graph.poses, "file", file_cost
+    return graph.poses, "file", file_cost, None
 
 
 def _with_variance_factor(graph: PoseGraph, result: Result, gauge: np.ndarray, notes: list[str]) -> Rejection:
@@ -296,7 +300,7 @@ def solve(
         gnc = GncParams()
     start = time.perf_counter()
     gauge = graph.gauge_vertices() if gauge is None else np.asarray(gauge, dtype=np.intp)
-    poses, used, notes, file_cost = _start(graph, init, loss, factors, gnc, backend, gauge)
+    poses, used, notes, file_cost, start_weights = _start(graph, init, loss, factors, gnc, backend, gauge)
     init_time = time.perf_counter() - start
     if file_cost is None and used != "file":  # evaluated once: before the run, so that a bad file stops it
         file_cost = graph_cost(graph, None, loss, factors)
@@ -311,9 +315,11 @@ def solve(
                 from . import gnc as gnc_run
 
                 known = known_inlier_edges(graph.ids, graph.edge_i, graph.edge_j, gnc.known_inliers)
-                result = gnc_run.run(
-                    edges[0], poses, gauge, known, gnc, params, factors, progress, used == "robust-chordal"
-                )
+                result = gnc_run.run(edges[0], poses, gauge, known, gnc, params, factors, progress, start_weights)
+                if init == "auto":
+                    from .restarts import restart
+
+                    result = restart(graph, edges[0], result, gauge, known, gnc, params, factors, progress, notes)
             elif graph.dim == 3:
                 result = LevenbergMarquardt(edges + factors, poses, fixed=gauge, params=params).run(progress)
             else:

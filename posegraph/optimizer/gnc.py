@@ -19,12 +19,18 @@ of a known inlier ``0.5 r2``.
 
 The schedule (all edges at once, arrays of shape (m,)):
 
-1. Least squares with every weight 1, from the start poses; skipped with
-   ``robust_start`` (the start is already robust, ``robust_start.py``: this
-   solve would pull the outliers back in).
+1. Least squares with every weight 1, from the start poses; skipped after a
+   robust start (``start_weights``, ``robust_start.py``: this solve would pull
+   the outliers back in).
 2. ``mu0 = c2 / (2 r2_max - c2)`` (the paper's Remark 5) over the edges with
    ``2 r2 > c2`` at the start poses, at least 1e-6; with no such edge every
-   residual is small already and the least-squares result stands.
+   residual is small already and the least-squares result stands.  After a
+   robust start, over the edges it kept (start weight >= 0.5) and the known
+   inliers only: Remark 5 makes the surrogate convex over every residual,
+   which for the edges the start has already rejected (r2 in the millions)
+   means mu0 at its floor, some 20 more stages, and early ones that weigh
+   every loop closure down against the odometry (torus3D, 10% false
+   closures: 412 s -> 68 s, both exact; see docs/outliers.md).
 3. Repeat: the weights from the residuals at the current poses (the paper's
    eq. 14, :func:`tls_weights`), known inliers at 1; Levenberg-Marquardt to
    convergence on the reweighted edges (``sqrt_information`` scaled by
@@ -33,8 +39,8 @@ The schedule (all edges at once, arrays of shape (m,)):
    changed by less than ``relative_cost_tol`` (``|c - c_prev| / max(c_prev,
    1e-7)``), or after ``max_iterations``; else ``mu <- mu_step mu``.
 4. Readmission (``readmit``, on by default; not in GTSAM): the rejected edges
-   are given back one at a time, smallest residual first, while each fits
-   within ``c2`` once it is back (:func:`readmit`).
+   are given back, smallest residual first, while they fit within ``c2`` once
+   back (:func:`readmit`, in doubling blocks).
 
 Every inner solve starts from the start poses, as GTSAM's does
 (``warm_start=True`` starts each from the last result instead: fewer inner
@@ -264,10 +270,11 @@ def run(
     lm_params: LMParams = LMParams(),
     factors: Sequence[FactorSet] = (),
     progress: ProgressCallback | None = None,
-    robust_start: bool = False,
+    start_weights: np.ndarray | None = None,
 ) -> Result:
     """GNC-TLS on the graph's ``edges`` from ``poses`` (n, 4, 4); ``known`` (k,) edge indices held at weight 1;
-    ``factors``: extra sets, always weight 1; ``robust_start``: skip the first least-squares solve.  Costs in
+    ``factors``: extra sets, always weight 1; ``start_weights`` (m,): the robust start's weights (skip the first
+    least-squares solve; mu0 over the edges it kept, see the module docstring).  Costs in
     the Result are TLS costs (see the module docstring); ``iterations`` counts GNC stages (the first
     least-squares solve included when run), ``robust`` holds the weights."""
     start_time = time.perf_counter()
@@ -296,15 +303,19 @@ def run(
             progress(history[-1])
 
     # the first solve, every weight 1 and the outliers in, only sets the first weights: a looser tolerance
-    if robust_start:
+    if start_weights is not None:
         result = Result.unchanged(poses, initial_cost, "start")
     else:
         first_params = replace(stage_params, relative_tol=max(stage_params.relative_tol, FIRST_RELATIVE_TOL))
         result = problem.solve(weights, None, first_params)
         stage(result)
-    mu = initial_mu(problem.r2(poses), c2)
+    considered = np.ones(m, dtype=bool) if start_weights is None else np.asarray(start_weights) >= 0.5
+    considered[known] = True
+    mu = initial_mu(problem.r2(poses)[considered], c2)
     termination = _first_termination(mu, unknown, result)
-    prev_cost = None if robust_start else result.final_cost  # None: no cost to compare the first stage with
+    prev_cost = (
+        None if start_weights is not None else result.final_cost
+    )  # None: no cost to compare the first stage with
     while termination is None:
         mus.append(mu)
         weights = tls_weights(problem.r2(result.poses), mu, c2)
@@ -343,32 +354,42 @@ def readmit(
 
     TLS rejects an edge when dropping it lowers the cost, which an inlier's fit sometimes does at the
     0.99 quantile (about 1 in 100 true edges); the question a user asks is whether the edge is consistent
-    with the rest.  The rejected edges are tried one at a time, smallest ``r2`` at the GNC result
-    first: each is given weight 1 and LM solves from the current poses; it is kept when its own ``r2``
-    and that of every kept edge not a known inlier stay within ``c2`` (no kept edge newly above it).  The
-    first edge that fails ends the pass (the rest have larger residuals).  Returns the weights, the
-    result, the readmitted edge indices in order and the LM iterations the trials took.
+    with the rest.  The rejected edges are tried in order of their ``r2`` at the GNC result, smallest
+    first, in blocks: a block is given weight 1 and LM solves from the current poses; it is kept when the
+    ``r2`` of each of its edges and of every kept edge not a known inlier stay within ``c2`` (no kept edge
+    newly above it).  The block doubles after a success and halves after a failure; a single edge that
+    fails ends the pass (the rest have larger residuals).  As one edge at a time, the edges given back are
+    a prefix of that order and all fit at the result; with many to give back (torus3D: 128), in a few
+    dozen solves instead of one each.  Returns the weights, the result, the readmitted edge indices in
+    order and the LM iterations the trials took.
     """
     unknown = np.ones(weights.size, dtype=bool)
     unknown[known] = False
     r2 = problem.r2(result.poses)
     candidates = np.flatnonzero(unknown & (weights < 0.5))
+    order = candidates[np.argsort(r2[candidates], kind="stable")].tolist()
     readmitted: list[int] = []
-    iterations = 0
-    for edge in candidates[np.argsort(r2[candidates], kind="stable")].tolist():
+    iterations, block = 0, 1
+    while order:
+        edges = order[:block]
         trial = weights.copy()
-        trial[edge] = 1.0
-        kept = unknown & (weights >= 0.5)  # the kept edges before this one: none may newly go above c2
+        trial[edges] = 1.0
+        kept = unknown & (weights >= 0.5)  # the kept edges before this block: none may newly go above c2
         over = int(np.count_nonzero(r2[kept] > c2))
         out = problem.solve(trial, result.poses)
         iterations += out.iterations
         if out.termination == "interrupted":
             break
         trial_r2 = problem.r2(out.poses)
-        if trial_r2[edge] > c2 or np.count_nonzero(trial_r2[kept] > c2) > over:
-            break
+        if (trial_r2[edges] > c2).any() or np.count_nonzero(trial_r2[kept] > c2) > over:
+            if block == 1:
+                break
+            block //= 2
+            continue
         weights, result, r2 = trial, out, trial_r2
-        readmitted.append(edge)
+        readmitted.extend(edges)
+        del order[:block]
+        block *= 2
     return weights, result, readmitted, iterations
 
 

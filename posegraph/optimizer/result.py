@@ -43,6 +43,8 @@ class Rejection:
         mu: the GNC parameter of each reweighted solve, in order (empty: no reweighting was needed).
         inner_iterations: Levenberg-Marquardt iterations over all solves (None where GTSAM does not say).
         readmitted: edges GNC rejected and the consensus check gave back (``gnc.readmit``), in order.
+        restarts: GNC runs restarted from the chordal guess over the kept edges (``restarts``); ``mu`` and
+            ``readmitted`` are those of the run kept.
         variance_factor: the a posteriori variance factor of the kept edges at the result, ``sum r2 /
             redundancy`` (edges only, extra factors aside; NaN without redundancy): 1 when the information
             matches the residuals (``gnc.variance_factor``).
@@ -55,6 +57,7 @@ class Rejection:
     mu: tuple[float, ...] = ()
     inner_iterations: int | None = None
     readmitted: tuple[int, ...] = ()
+    restarts: int = 0
     variance_factor: float = float("nan")
 
     @property
@@ -73,6 +76,7 @@ class Rejection:
             "mu": list(self.mu),
             "inner_iterations": self.inner_iterations,
             "readmitted_edges": list(self.readmitted),
+            "restarts": self.restarts,
             "variance_factor": self.variance_factor if np.isfinite(self.variance_factor) else None,
             "edge_weights": np.asarray(self.weights, dtype=float).tolist(),
         }
