@@ -357,11 +357,11 @@ def readmit(
     with the rest.  The rejected edges are tried in order of their ``r2`` at the GNC result, smallest
     first, in blocks: a block is given weight 1 and LM solves from the current poses; it is kept when the
     ``r2`` of each of its edges and of every kept edge not a known inlier stay within ``c2`` (no kept edge
-    newly above it).  The block doubles after a success and halves after a failure; a single edge that
-    fails ends the pass (the rest have larger residuals).  As one edge at a time, the edges given back are
-    a prefix of that order and all fit at the result; with many to give back (torus3D: 128), in a few
-    dozen solves instead of one each.  Returns the weights, the result, the readmitted edge indices in
-    order and the LM iterations the trials took.
+    newly above it).  The block doubles after a success and goes back to one edge after a failure; a
+    single edge that fails ends the pass (the rest have larger residuals).  As one edge at a time, the
+    edges given back are a prefix of that order and all fit at the result; with many to give back
+    (torus3D: 128), in a few dozen solves instead of one each.  Returns the weights, the result, the
+    readmitted edge indices in order and the LM iterations the trials took.
     """
     unknown = np.ones(weights.size, dtype=bool)
     unknown[known] = False
@@ -384,7 +384,7 @@ def readmit(
         if (trial_r2[edges] > c2).any() or np.count_nonzero(trial_r2[kept] > c2) > over:
             if block == 1:
                 break
-            block //= 2
+            block = 1  # the next edge alone: a misfit costs one solve more than one at a time, not log2(block)
             continue
         weights, result, r2 = trial, out, trial_r2
         readmitted.extend(edges)
