@@ -390,6 +390,11 @@ def readmit(
         readmitted.extend(edges)
         del order[:block]
         block *= 2
+    if readmitted and result.iterations > 1:  # a block's solve ran to the tolerance from a farther start: again
+        out = problem.solve(weights, result.poses)
+        iterations += out.iterations
+        if out.termination != "interrupted":
+            result = out
     return weights, result, readmitted, iterations
 
 
