@@ -23,6 +23,7 @@ from posegraph.optimizer.gnc import (
     tls_costs,
     tls_weights,
 )
+from posegraph.optimizer.result import Result
 
 from helpers import assert_one_line_error, cli
 
@@ -315,6 +316,27 @@ def test_readmission_refuses_an_edge_that_pushes_a_kept_one_over_the_threshold()
     assert readmitted == [] and result is start and iterations == 1
     np.testing.assert_array_equal(out_weights, weights)
     assert problem.tried == [(1.0, 1.0, 0.0)]
+
+
+def test_a_ctrl_c_during_readmission_is_passed_on():
+    """A trial solve interrupted: readmission stops and hands back the last accepted poses marked interrupted,
+    so that GNC (and its restarts) stop too."""
+    from types import SimpleNamespace
+
+    from posegraph.optimizer.gnc import readmit
+
+    class Problem:
+        def r2(self, poses):
+            return np.array([10.0, 12.0])
+
+        def solve(self, weights, start):
+            return SimpleNamespace(poses="partial", iterations=2, termination="interrupted")
+
+    start = Result.unchanged("start", 1.0, "converged: GNC weights binary")
+    weights, result, readmitted, iterations = readmit(Problem(), np.array([1.0, 0.0]), start, np.zeros(0, int), 16.8)
+    np.testing.assert_array_equal(weights, [1.0, 0.0])
+    assert readmitted == [] and iterations == 2
+    assert result.termination == "interrupted" and result.poses == "start"
 
 
 def test_the_variance_factor_is_one_where_the_information_is_the_noise(synth, gnc_result):

@@ -62,7 +62,7 @@ def test_a_restart_gives_back_the_true_edges_a_bent_result_rejected(torus):
     # the history goes on from the result's: its entry, then the restart's, numbered on
     assert out.history[0] == history[0]
     assert [h.iteration for h in out.history] == list(range(len(out.history)))
-    assert notes and notes[0].startswith("GNC restart 1 from the chordal guess") and notes[0].endswith("kept")
+    assert notes and notes[0].startswith("GNC restart 1 from the chordal guess") and notes[0].endswith(", kept")
 
 
 def test_no_restart_where_the_result_beats_the_chordal_guess_over_its_edges(torus):
@@ -93,3 +93,19 @@ def test_auto_restarts_and_file_does_not(torus, monkeypatch):
     assert calls == [1]
     solve(graph, init="file", gnc=GncParams())
     assert calls == [1]
+
+
+def test_a_ctrl_c_in_the_chordal_guess_returns_the_result_so_far_marked_interrupted(torus, monkeypatch):
+    import posegraph.optimizer.restarts as restarts
+
+    graph, _ = torus
+    result = solve(graph, init="file", gnc=GncParams())
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(restarts, "kept_chordal", interrupted)
+    out = _restart(graph, result, [])
+    assert out.termination == "interrupted"
+    np.testing.assert_array_equal(out.poses, result.poses)
+    assert out.robust.restarts == 0

@@ -90,6 +90,17 @@ def test_the_robust_start_drops_the_false_rotations_and_beats_the_chordal_guess(
     assert tls(start.poses) < 0.5 * tls(plain)
 
 
+@pytest.mark.parametrize(("n_poses", "seed"), [(20, 1), (30, 0), (30, 2)])
+def test_the_robust_starts_rejections_stand_when_every_kept_residual_is_small(n_poses, seed):
+    """Small grids (30% false closures) where every edge the robust start kept fits within c2 / 2 at it, so
+    that mu0 has no residual to come from and GNC runs no stage: the start's rejections must stand (with
+    every weight at 1 the polish would fit every false edge in)."""
+    graph, outliers = add_false_loop_closures(make_graph("grid", n_poses=n_poses, seed=seed).graph, 0.3, seed=seed)
+    result = solve(graph, gnc=GncParams())
+    assert result.init == "robust-chordal"
+    np.testing.assert_array_equal(np.sort(result.robust.rejected), outliers)
+
+
 @pytest.mark.parametrize(("shape", "n_poses", "seed"), [("torus", 200, 1), ("grid", 125, 0)])
 def test_gnc_auto_recovers_the_outliers_from_a_start_at_the_origin(shape, n_poses, seed):
     """Every pose in the file at the identity (as some datasets write them): GNC from there rejects true loop
@@ -110,6 +121,8 @@ def test_gnc_auto_recovers_the_outliers_from_a_start_at_the_origin(shape, n_pose
     mu0 = initial_mu(r2[considered], default_threshold(3))
     assert result.robust.mu[0] == pytest.approx(mu0, rel=1e-12)
     assert mu0 > initial_mu(r2, default_threshold(3))
-    # the stages: the reweighted solves and the polish (and one for the readmission), no least-squares solve
+    # the stages: the reweighted solves and the polish (and one for the readmission), no least-squares solve;
+    # exact from the robust start, so no restart is kept
+    assert result.robust.restarts == 0
     assert result.iterations == len(result.robust.mu) + 1 + bool(result.robust.readmitted)
     assert result.file_cost == pytest.approx(tls_costs(edge_r2(graph), default_threshold(3), known).sum(), rel=1e-12)

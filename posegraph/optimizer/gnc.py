@@ -311,11 +311,11 @@ def run(
         stage(result)
     considered = np.ones(m, dtype=bool) if start_weights is None else np.asarray(start_weights) >= 0.5
     considered[known] = True
+    if start_weights is not None:  # the start's rejections stand should no stage run (every kept r2 small)
+        weights = considered.astype(float)
     mu = initial_mu(problem.r2(poses)[considered], c2)
     termination = _first_termination(mu, unknown, result)
-    prev_cost = (
-        None if start_weights is not None else result.final_cost
-    )  # None: no cost to compare the first stage with
+    prev_cost = None if start_weights is not None else result.final_cost  # None: nothing to compare with
     while termination is None:
         mus.append(mu)
         weights = tls_weights(problem.r2(result.poses), mu, c2)
@@ -334,6 +334,8 @@ def run(
         inner += trial_iterations
         if readmitted:
             stage(result)
+        if result.termination == "interrupted":
+            termination = "interrupted"
     rejection = Rejection(
         weights=weights,
         threshold=c2,
@@ -359,9 +361,10 @@ def readmit(
     ``r2`` of each of its edges and of every kept edge not a known inlier stay within ``c2`` (no kept edge
     newly above it).  The block doubles after a success and goes back to one edge after a failure; a
     single edge that fails ends the pass (the rest have larger residuals).  As one edge at a time, the
-    edges given back are a prefix of that order and all fit at the result; with many to give back
+    edges given back are a prefix of that order and all fit at the last block's result; with many to give back
     (torus3D: 128), in a few dozen solves instead of one each.  Returns the weights, the result, the
-    readmitted edge indices in order and the LM iterations the trials took.
+    readmitted edge indices in order and the LM iterations the trials took; the result's termination is
+    ``interrupted`` when a solve was (its poses the last accepted ones).
     """
     unknown = np.ones(weights.size, dtype=bool)
     unknown[known] = False
@@ -378,7 +381,8 @@ def readmit(
         over = int(np.count_nonzero(r2[kept] > c2))
         out = problem.solve(trial, result.poses)
         iterations += out.iterations
-        if out.termination == "interrupted":
+        if out.termination == "interrupted":  # the last accepted poses, marked
+            result = replace(result, termination="interrupted")
             break
         trial_r2 = problem.r2(out.poses)
         if (trial_r2[edges] > c2).any() or np.count_nonzero(trial_r2[kept] > c2) > over:
@@ -393,8 +397,7 @@ def readmit(
     if readmitted and result.iterations > 1:  # a block's solve ran to the tolerance from a farther start: again
         out = problem.solve(weights, result.poses)
         iterations += out.iterations
-        if out.termination != "interrupted":
-            result = out
+        result = out if out.termination != "interrupted" else replace(result, termination="interrupted")
     return weights, result, readmitted, iterations
 
 

@@ -9,9 +9,10 @@ edges alone carries no bend; from it GNC (mu0 over the kept edges, ``gnc.run``'s
 gives the true edges back.
 
 A round: the chordal guess over the kept edges and the known inliers (``robust_start.kept_chordal``);
-GNC from it only when its TLS cost is below the best result's (a result at the least-squares optimum of
-its kept edges costs less than any guess over them: nothing to gain), and kept when GNC ends below the
-best.  The rounds stop at the first that does not lower the cost, or after ``MAX_ROUNDS``.
+GNC from it only when its TLS cost is below the best result's (a gate, not a proof: a result at the
+least-squares optimum of its kept edges mostly costs less than a guess over them, and then a GNC run would
+gain nothing), and kept when GNC ends below the best.  The rounds stop at the first that does not lower
+the cost, or after ``MAX_ROUNDS``.
 """
 
 from __future__ import annotations
@@ -49,17 +50,27 @@ def restart(
 ) -> Result:
     """The best of ``result`` (a GNC result on ``graph``'s ``edges``) and the restarts from it (see the module
     docstring); the history holds the rounds kept, ``robust.restarts`` counts the GNC runs restarted and
-    ``robust.inner_iterations`` counts the iterations of all of them; a note per round."""
+    ``robust.inner_iterations`` counts the iterations of all of them; a note per round.  ``progress`` sees
+    every round's stages as they run, numbered on from the history, those of a round then not kept too
+    (its note says so).  A Ctrl-C returns the best result so far, marked ``interrupted``."""
     c2 = gnc.c2(graph.dim)
     best, history, elapsed = result, list(result.history), result.time_s
     inner, rounds = result.robust.inner_iterations or 0, 0
     while rounds < MAX_ROUNDS and best.termination != "interrupted":
         kept = best.robust.weights >= 0.5
         kept[known] = True
-        poses = kept_chordal(graph, gauge, kept)
-        if not np.isfinite(poses).all():
+        try:
+            poses = kept_chordal(graph, gauge, kept)
+            finite = bool(np.isfinite(poses).all())
+            guess_cost = tls_cost(edge_r2(graph, poses), c2, known, factors, poses) if finite else np.inf
+        except KeyboardInterrupt:
+            best = replace(best, termination="interrupted")
             break
-        guess_cost = tls_cost(edge_r2(graph, poses), c2, known, factors, poses)
+        except (RuntimeError, np.linalg.LinAlgError) as exc:  # as _gnc_start: the result stands, with a note
+            notes.append(
+                f"GNC restart: the chordal guess over the kept edges failed ({' '.join(str(exc).split())[:120]})"
+            )
+            break
         if not guess_cost < best.final_cost:
             break
         offset, shift = len(history), elapsed
@@ -85,6 +96,6 @@ def restart(
         history += [replace(it, iteration=it.iteration + offset, time_s=it.time_s + shift) for it in trial.history]
         best = trial
     if not rounds:
-        return result
+        return best  # the result, or the result marked interrupted
     out = Result.from_history(best.poses, history, best.termination, elapsed, best.backend)
     return replace(out, robust=replace(best.robust, inner_iterations=inner, restarts=rounds))
