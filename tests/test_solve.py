@@ -26,17 +26,6 @@ def sphere():
     return make_graph("sphere", n_poses=64, seed=4)
 
 
-def with_edges(graph: PoseGraph, keep) -> PoseGraph:
-    """The graph with only the edges ``keep`` (indices or a slice)."""
-    return replace(
-        graph,
-        edge_i=graph.edge_i[keep],
-        edge_j=graph.edge_j[keep],
-        measured=graph.measured[keep],
-        information=graph.information[keep],
-    )
-
-
 def mean_position_error(poses, truth):
     return float(np.mean(np.linalg.norm(poses[:, :3, 3] - truth[:, :3, 3], axis=1)))
 
@@ -86,7 +75,7 @@ def test_spanning_tree_matches_dead_reckoning_on_a_chain():
     from posegraph.optimizer.initialise import spanning_tree
 
     g = make_graph("random_walk", n_poses=30, seed=2).graph
-    chain = with_edges(g, slice(29))
+    chain = g.with_edges(slice(29))
     np.testing.assert_allclose(spanning_tree(chain, chain.gauge_vertices()), g.poses, atol=1e-9)
 
 
@@ -140,7 +129,7 @@ def test_robust_losses_down_weight_an_outlier_loop_closure(backend, loss, optimi
     synth = make_graph("grid", n_poses=64, seed=6, n_outliers=2)
     g = synth.graph
     keep = np.setdiff1d(np.arange(g.num_edges), synth.outliers)
-    clean = with_edges(g, keep)
+    clean = g.with_edges(keep)
     err_clean = mean_position_error(solve(clean, backend="gtsam", init="file").poses, synth.truth)
     err_plain = mean_position_error(solve(g, backend="gtsam", init="file").poses, synth.truth)
     robust = solve(g, backend=backend, init="file", loss=loss, optimizer=optimizer)
@@ -265,7 +254,7 @@ def test_spanning_tree_keeps_every_fixed_vertex_exactly():
 
 def test_auto_on_a_tree_is_the_spanning_tree_and_the_optimum():
     g = make_graph("random_walk", n_poses=30, seed=6).graph
-    tree = with_edges(g, slice(29))
+    tree = g.with_edges(slice(29))
     tree = tree.with_poses(np.broadcast_to(np.eye(4), tree.poses.shape).copy())
     r = solve(tree)
     assert r.init == "spanning-tree"
@@ -286,7 +275,7 @@ def test_a_graph_without_edges_is_an_input_error():
     from posegraph.errors import InputError
 
     g = make_graph("grid", n_poses=8, seed=1).graph
-    empty = with_edges(g, slice(0))
+    empty = g.with_edges(slice(0))
     with pytest.raises(InputError, match="no edges"):
         solve(empty)
 

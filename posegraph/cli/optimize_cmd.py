@@ -307,23 +307,11 @@ def rejection_report(graph, robust) -> list[dict]:
 
 def without_edges(graph, drop):
     """The graph without the edges ``drop`` (indices), their file records with them (so their lines go)."""
-    from dataclasses import replace
-
     import numpy as np
 
     keep = np.ones(graph.num_edges, dtype=bool)
     keep[np.asarray(drop, dtype=np.intp)] = False
-    per_edge = ("edge_i", "edge_j", "measured", "information", "edge_lines", "edge_tags", "edge_params")
-    changes = {
-        name: getattr(graph, name)[keep]
-        for name in per_edge
-        if getattr(graph, name) is not None and len(getattr(graph, name)) == graph.num_edges
-    }
-    if graph.repaired is not None:
-        new_index = np.cumsum(keep) - 1
-        repaired = np.asarray(graph.repaired, dtype=np.intp)
-        changes["repaired"] = new_index[repaired[keep[repaired]]]
-    return replace(graph, **changes)
+    return graph.with_edges(keep)
 
 
 def _summary(graph, result) -> None:

@@ -197,6 +197,23 @@ class PoseGraph:
             raise ValueError(f"poses must have shape {self.poses.shape}, got {poses.shape}")
         return replace(self, poses=poses)
 
+    def with_edges(self, keep: np.ndarray) -> PoseGraph:
+        """The graph with only the edges ``keep`` ((m,) bool mask, or indices in increasing order), in order,
+        with their file records (tags, numbers, lines) and ``repaired`` renumbered; the vertices unchanged."""
+        mask = np.zeros(self.num_edges, dtype=bool)
+        mask[keep] = True
+        per_edge = ("edge_i", "edge_j", "measured", "information", "edge_lines", "edge_tags", "edge_params")
+        changes = {
+            name: getattr(self, name)[mask]
+            for name in per_edge
+            if getattr(self, name) is not None and len(getattr(self, name)) == self.num_edges
+        }
+        if self.repaired is not None:
+            new_index = np.cumsum(mask) - 1
+            repaired = np.asarray(self.repaired, dtype=np.intp)
+            changes["repaired"] = new_index[repaired[mask[repaired]]]
+        return replace(self, **changes)
+
     def components(self) -> np.ndarray:
         """(n,) component label of each vertex, 0 .. c-1, numbered by each component's first vertex."""
         return connected_components(self.num_vertices, self.edge_i, self.edge_j)

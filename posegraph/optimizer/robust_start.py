@@ -23,7 +23,7 @@ problem decides.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -78,22 +78,6 @@ def rotation_r2(graph: PoseGraph, rotations: np.ndarray, kappa: np.ndarray | Non
     return kappa * np.einsum("kab,kab->k", diff, diff)
 
 
-def _edges(graph: PoseGraph, keep: np.ndarray) -> PoseGraph:
-    """The graph with only the edges ``keep`` (k,) (the file's records dropped)."""
-    return replace(
-        graph,
-        edge_i=graph.edge_i[keep],
-        edge_j=graph.edge_j[keep],
-        measured=graph.measured[keep],
-        information=graph.information[keep],
-        edge_lines=None,
-        edge_tags=None,
-        edge_params=None,
-        source_text=None,
-        repaired=None,
-    )
-
-
 class _Rotations:
     """The rotation relaxation over the edges of nonzero weight and a spanning forest of all edges (rejected
     forest edges at ``FLOOR``: every vertex stays determinate), rebuilt when that set changes as
@@ -113,7 +97,7 @@ class _Rotations:
             or (~active[self.inside]).sum() > REBUILD_ZEROS * (self.inside.sum())
         ):
             self.inside = active
-            self.sub = _edges(self.graph, np.flatnonzero(active))
+            self.sub = self.graph.with_edges(active)
             self.system = EdgeSystem(
                 self.graph.num_vertices, self.graph.dim, self.free, self.sub.edge_i, self.sub.edge_j
             )
@@ -156,7 +140,7 @@ def kept_chordal(
         free[anchors] = False
         forest = forest_edges(graph, free)
     keep = np.flatnonzero(kept | forest)
-    return chordal(_edges(graph, keep), anchors, None, np.where(kept[keep], 1.0, FLOOR), rotations)
+    return chordal(graph.with_edges(keep), anchors, None, np.where(kept[keep], 1.0, FLOOR), rotations)
 
 
 def robust_chordal(
