@@ -184,7 +184,7 @@ def plot(rows: list[dict], path: str) -> None:
     import matplotlib.pyplot as plt
 
     graphs = list(dict.fromkeys(r["graph"] for r in rows))
-    fig, axes = plt.subplots(2, len(graphs), figsize=(3.6 * len(graphs), 6.4), squeeze=False)
+    fig, axes = plt.subplots(2, len(graphs), figsize=(3.6 * len(graphs), 6.4), squeeze=False, sharey="row")
     for c, g in enumerate(graphs):
         methods = list(dict.fromkeys(r["method"] for r in rows if r["graph"] == g))
         for method in methods:
@@ -202,6 +202,7 @@ def plot(rows: list[dict], path: str) -> None:
         axes[0, c].set_ylabel("recall (worst seed)")
         axes[1, c].set_ylabel("translation RMSE (worst seed)")
         axes[1, c].set_xlabel("false loop closures [% of true]")
+        axes[1, c].yaxis.set_tick_params(labelleft=True)  # shared limits, every panel labelled
         for ax in axes[:, c]:
             ax.grid(alpha=0.3, which="both")
         axes[0, c].legend(fontsize=7, loc="lower left")
