@@ -167,9 +167,14 @@ def _write_jacobians(group: _Group, jacobians: np.ndarray) -> None:
             a = np.swapaxes(h, 1, 2).reshape(hi - lo, 6, -1)
         else:
             a = np.einsum("gsq,gsij->giqj", group.select[lo:hi], h).reshape(hi - lo, 6, -1)
+        views = group.a_views[f0:f1]
+        if hi - lo == f1 - f0:  # one factor per JacobianFactor: its (6, w) block as it is
+            for view, block in zip(views, a):
+                view[...] = block
+            continue
         width = a.shape[2]
-        for f in range(f0, f1):
-            group.a_views[f][...] = a[bounds[f] - lo : bounds[f + 1] - lo].reshape(-1, width)
+        for f, view in enumerate(views, start=f0):
+            view[...] = a[bounds[f] - lo : bounds[f + 1] - lo].reshape(-1, width)
 
 
 def _blocks(group: _Group, rows: np.ndarray) -> list[np.ndarray]:
