@@ -15,6 +15,8 @@ from posegraph.graph import PoseGraph
 from posegraph.graph.synthetic import make_graph
 from posegraph.lie import se3
 from posegraph.optimizer import BACKENDS, INITS, LMParams, graph_cost, solve
+from posegraph.optimizer.lm import LevenbergMarquardt
+from posegraph.optimizer.problem import between_factors
 
 from helpers import gtsam_poses, gtsam_values
 
@@ -43,6 +45,45 @@ def test_backends_reach_the_same_cost(shape):
         assert results[b].termination.startswith("converged") or results[b].termination == "lambda limit"
     np.testing.assert_allclose(results["posegraph"].poses, results["gtsam"].poses, atol=1e-6)
     assert graph_cost(g, results["posegraph"].poses) == pytest.approx(costs["posegraph"], rel=1e-12)
+
+
+def test_repeated_edges_share_a_jacobian_factor_and_reach_gtsams_optimum():
+    """Edges on the same two poses (either direction) stack into one JacobianFactor; mixed with single ones."""
+    g = make_graph("sphere", n_poses=40, seed=2).graph
+    rng = np.random.default_rng(5)
+    again = rng.choice(g.num_edges, size=15, replace=False)
+    flip = again[:7]  # these come back as j -> i, measured inverted
+    i, j = np.concatenate([g.edge_i, g.edge_i[again]]), np.concatenate([g.edge_j, g.edge_j[again]])
+    i[g.num_edges : g.num_edges + 7], j[g.num_edges : g.num_edges + 7] = g.edge_j[flip], g.edge_i[flip]
+    noise = se3.exp(0.01 * rng.standard_normal((15, 6)))
+    z = g.measured[again] @ noise
+    z[:7] = se3.inverse(z[:7])
+    info = g.information[again]
+    stacked = replace(
+        g,
+        edge_i=i,
+        edge_j=j,
+        measured=np.concatenate([g.measured, z]),
+        information=np.concatenate([g.information, info]),
+        edge_lines=None,
+        edge_tags=None,
+        edge_params=None,
+    )
+    # the Gauss-Newton step through the JacobianFactors (stacked, and one per edge) is the dense one
+    for graph in (stacked, g):
+        lm = LevenbergMarquardt([between_factors(graph)], graph.poses, fixed=(0,))
+        (lin,) = lm.linearize(graph.poses)
+        rows = np.arange(len(lin.residual))
+        dense = np.zeros((len(lin.residual), 6, g.num_vertices, 6))
+        for k in range(lin.keys.shape[1]):
+            np.add.at(dense, (rows, slice(None), lin.keys[:, k]), lin.jacobians[:, k])
+        dense = dense[:, :, 1:].reshape(6 * len(lin.residual), -1)
+        expected = np.linalg.lstsq(dense, -lin.residual.ravel(), rcond=None)[0].reshape(-1, 6)
+        np.testing.assert_allclose(lm.step(), expected, rtol=1e-9, atol=1e-12)
+    ours = solve(stacked, backend="posegraph", init="file", params=TIGHT)
+    theirs = solve(stacked, backend="gtsam", init="file", params=TIGHT)
+    assert ours.final_cost == pytest.approx(theirs.final_cost, rel=1e-9)
+    np.testing.assert_allclose(ours.poses, theirs.poses, atol=1e-6)
 
 
 @pytest.mark.parametrize("init", INITS)
