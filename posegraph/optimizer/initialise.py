@@ -78,19 +78,22 @@ class EdgeSystem:
         unit = gtsam.noiseModel.Unit.Create(dim)
         zeros_a, zeros_b = np.zeros((dim, dim)), np.zeros(dim)
         self.graph = gtsam.GaussianFactorGraph()
-        self._factors, self._a, self._b = [], [], []
-        for ki, kj in zip(vi[self.binary].tolist(), vj[self.binary].tolist()):
-            self._add(gtsam.JacobianFactor(ki, zeros_a, kj, zeros_a, zeros_b, unit))
-        for key in np.concatenate([vi[self.only_i], vj[self.only_j]]).tolist():
-            self._add(gtsam.JacobianFactor(key, zeros_a, zeros_b, unit))
+        make = gtsam.JacobianFactor
+        binary = [
+            make(ki, zeros_a, kj, zeros_a, zeros_b, unit)
+            for ki, kj in zip(vi[self.binary].tolist(), vj[self.binary].tolist())
+        ]
+        unary = [
+            make(key, zeros_a, zeros_b, unit) for key in np.concatenate([vi[self.only_i], vj[self.only_j]]).tolist()
+        ]
+        self._factors = binary + unary
+        self._a = [f.getA() for f in self._factors]
+        self._b = [f.getb() for f in self._factors]
+        push = self.graph.push_back  # shares each factor, so the views stay its buffers
+        for f in self._factors:
+            push(f)
         self.rows = np.concatenate([self.binary, self.only_i, self.only_j])  # the edge of each factor
         self.ordering = gtsam.Ordering.ColamdGaussianFactorGraph(self.graph) if self._factors else None
-
-    def _add(self, f: gtsam.JacobianFactor) -> None:
-        self._factors.append(f)
-        self._a.append(f.getA())
-        self._b.append(f.getb())
-        self.graph.push_back(f)  # shares the factor, so the views stay its buffers
 
     def fill(self, a_i: np.ndarray, a_j: np.ndarray, b: np.ndarray | None, known: np.ndarray) -> None:
         """Write the system (a_i, a_j: (m, d, d); b: (m, d) or None for zero) with the known ends (n, d) moved

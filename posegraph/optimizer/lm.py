@@ -127,12 +127,9 @@ def _plan(factor_set: FactorSet, variable: np.ndarray) -> list[_Group]:
         keys = row_keys[starts]
         identity = q == k
         select = None if identity else (var_keys[rows][:, :, None] == row_keys[:, None, :]).astype(float)
-        factors, a_views, b_views = [], [], []
-        for jkeys, height in zip(keys, np.diff(bounds).tolist()):
-            f = _jacobian_factor(jkeys, 6 * height)
-            factors.append(f)
-            a_views.append(f.getA())
-            b_views.append(f.getb())
+        factors = _jacobian_factors(keys, np.diff(bounds))
+        a_views = [f.getA() for f in factors]
+        b_views = [f.getb() for f in factors]
         groups.append(_Group(rows, keys, select, bounds, a_views, b_views, factors))
     return groups
 
@@ -184,6 +181,16 @@ def _blocks(group: _Group, rows: np.ndarray) -> list[np.ndarray]:
         return list(rows)
     bounds = group.bounds.tolist()
     return [rows[lo:hi].reshape((hi - lo) * rows.shape[1], *rows.shape[2:]) for lo, hi in itertools.pairwise(bounds)]
+
+
+def _jacobian_factors(keys: np.ndarray, heights: np.ndarray) -> list[gtsam.JacobianFactor]:
+    """Zero JacobianFactors on the variables ``keys`` (J, q) with ``heights`` (J,) factors (6 rows each) apiece."""
+    if keys.shape[1] in (1, 2) and keys.shape[0] and int(heights.max()) == 1:  # the common case, one call each
+        make, zeros_a, zeros_b = gtsam.JacobianFactor, np.zeros((6, 6)), np.zeros(6)
+        if keys.shape[1] == 1:
+            return [make(k, zeros_a, zeros_b, _UNIT6) for k in keys[:, 0].tolist()]
+        return [make(a, zeros_a, b, zeros_a, zeros_b, _UNIT6) for a, b in keys.tolist()]
+    return [_jacobian_factor(k, 6 * h) for k, h in zip(keys, heights.tolist())]
 
 
 def _jacobian_factor(keys: np.ndarray, height: int) -> gtsam.JacobianFactor:
@@ -259,12 +266,9 @@ class LevenbergMarquardt:
             for group in plan:
                 for f in group.factors:
                     self._graph.push_back(f)  # shares the factor (add would copy it)
-        self._damping_views = []
-        self._damping = []
-        for key in range(self.n_free):
-            f = gtsam.JacobianFactor(key, np.zeros((6, 6)), np.zeros(6), _UNIT6)
-            self._damping.append(f)
-            self._damping_views.append(f.getA())
+        self._damping = _jacobian_factors(np.arange(self.n_free)[:, None], np.ones(self.n_free, dtype=int))
+        self._damping_views = [f.getA() for f in self._damping]
+        for f in self._damping:
             self._graph.push_back(f)
         self._damping_lambda = None
         self._ordering = self._make_ordering()  # with the damping factors: every free pose is in it
