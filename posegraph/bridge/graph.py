@@ -29,8 +29,10 @@ def gtsam_information(graph: PoseGraph) -> np.ndarray:
     return np.asarray(graph.information)
 
 
-def _pose2(t: np.ndarray) -> gtsam.Pose2:
-    return gtsam.Pose2(float(t[0, 2]), float(t[1, 2]), float(np.arctan2(t[1, 0], t[0, 0])))
+def _pose2s(t: np.ndarray) -> list[gtsam.Pose2]:
+    """gtsam.Pose2 of each homogeneous matrix (m, 3, 3), the angle ``atan2(R[1, 0], R[0, 0])``."""
+    x, y, theta = t[:, 0, 2].tolist(), t[:, 1, 2].tolist(), np.arctan2(t[:, 1, 0], t[:, 0, 0]).tolist()
+    return [gtsam.Pose2(a, b, c) for a, b, c in zip(x, y, theta)]
 
 
 def to_values(graph: PoseGraph, vertices: np.ndarray | None = None) -> gtsam.Values:
@@ -43,8 +45,8 @@ def to_values(graph: PoseGraph, vertices: np.ndarray | None = None) -> gtsam.Val
         for key, t in zip(keys, poses):
             values.insert(key, gtsam.Pose3(t))
     else:
-        for key, t in zip(keys, poses):
-            values.insert(key, _pose2(t))
+        for key, pose in zip(keys, _pose2s(poses)):
+            values.insert(key, pose)
     return values
 
 
@@ -55,9 +57,17 @@ def from_values(graph: PoseGraph, values: gtsam.Values) -> np.ndarray:
     return np.stack([at(key).matrix() for key in keys]) if keys else np.zeros_like(graph.poses)
 
 
-def _noise(information: np.ndarray, estimator) -> gtsam.noiseModel.Base:
-    model = gtsam.noiseModel.Gaussian.Information(information)
-    return model if estimator is None else gtsam.noiseModel.Robust.Create(estimator, model)
+def _noise_models(information: np.ndarray, estimator) -> list[gtsam.noiseModel.Base]:
+    """A noise model per edge from its information (m, k, k), one shared model per distinct matrix."""
+    made: dict[bytes, gtsam.noiseModel.Base] = {}
+    models = []
+    for w in information:
+        model = made.get(key := w.tobytes())
+        if model is None:
+            model = gtsam.noiseModel.Gaussian.Information(w)
+            model = made[key] = model if estimator is None else gtsam.noiseModel.Robust.Create(estimator, model)
+        models.append(model)
+    return models
 
 
 def to_gtsam(graph: PoseGraph, loss=None) -> tuple[gtsam.NonlinearFactorGraph, gtsam.Values]:
@@ -71,12 +81,13 @@ def to_gtsam(graph: PoseGraph, loss=None) -> tuple[gtsam.NonlinearFactorGraph, g
     keys_j = ids[graph.edge_j].tolist()
     info = gtsam_information(graph)
     estimator = None if loss is None else robust_estimator(loss)
+    models = _noise_models(info, estimator)
     if graph.dim == 3:
-        for a, b, z, w in zip(keys_i, keys_j, graph.measured, info):
-            factors.add(gtsam.BetweenFactorPose3(a, b, gtsam.Pose3(z), _noise(w, estimator)))
+        for a, b, z, model in zip(keys_i, keys_j, graph.measured, models):
+            factors.add(gtsam.BetweenFactorPose3(a, b, gtsam.Pose3(z), model))
     else:
-        for a, b, z, w in zip(keys_i, keys_j, graph.measured, info):
-            factors.add(gtsam.BetweenFactorPose2(a, b, _pose2(z), _noise(w, estimator)))
+        for a, b, z, model in zip(keys_i, keys_j, _pose2s(graph.measured), models):
+            factors.add(gtsam.BetweenFactorPose2(a, b, z, model))
     return factors, to_values(graph)
 
 
