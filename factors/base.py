@@ -73,7 +73,8 @@ class FactorSet:
         raise NotImplementedError
 
     def _local(self, poses: np.ndarray, jacobians: bool) -> tuple[np.ndarray, np.ndarray | None]:
-        """From the touched poses (m, k, 4, 4): e (m, 6) and, if asked, H (m, k, 6, 6)."""
+        """From the touched poses (m, k, 4, 4): e (m, 6) and, if asked, H (m, k, 6, 6), a new array
+        (``linearize`` whitens it in place)."""
         raise NotImplementedError
 
     # -- shared -------------------------------------------------------------
@@ -115,11 +116,12 @@ class FactorSet:
         """Whitened, robust-weighted residuals and Jacobians at poses (n, 4, 4)."""
         e, h = self.jacobians(poses)
         r, cost, sqrt_w = self._whiten(e)
-        rh = self.sqrt_information[:, None] @ h
+        for s in range(h.shape[1]):  # R H in place, one pose's slot at a time (no second (m, k, 6, 6) array)
+            np.matmul(self.sqrt_information, h[:, s], out=h[:, s])
         if sqrt_w is not None:
             r = sqrt_w[:, None] * r
-            rh = sqrt_w[:, None, None, None] * rh
-        return Linearization(self.keys, r, rh, cost)
+            h *= sqrt_w[:, None, None, None]
+        return Linearization(self.keys, r, h, cost)
 
     def reframed(self, w_inv: np.ndarray) -> FactorSet:
         """The same factors for poses given in another world frame, ``T' = W^-1 T`` (w_inv: (4, 4)).
