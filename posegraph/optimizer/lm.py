@@ -63,8 +63,7 @@ ORDERINGS = {
 
 __all__ = ["LevenbergMarquardt", "CHARTS", "RETRACTIONS", "ORDERINGS", "CHUNK", "chunked_costs"]
 
-CHUNK = 32768  # factors linearised at a time: (CHUNK, k, 6, 6) temporaries of tens of MB, not gigabytes
-WRITE_CHUNK = 2048  # rows copied into the JacobianFactors at a time: their (g, 6, 6k) copies stay near 1 MB
+CHUNK = 2048  # factors linearised, costed and copied into GTSAM at a time: (CHUNK, k, 6, 6) temporaries near 1 MB
 
 
 @dataclass
@@ -153,10 +152,10 @@ def chunked_costs(factor_set: FactorSet, poses: np.ndarray) -> np.ndarray:
 
 def _write_jacobians(group: _Group, jacobians: np.ndarray) -> None:
     """Copy a group's rows of ``jacobians`` (m, k, 6, 6) into its JacobianFactors' A buffers (slots to
-    columns; the stacked rows of factors on the same poses), about WRITE_CHUNK rows at a time."""
+    columns; the stacked rows of factors on the same poses), about CHUNK rows at a time."""
     bounds = group.bounds.tolist()  # JacobianFactor f holds rows bounds[f]:bounds[f + 1] of the group
     count = len(group.a_views)
-    per = max(1, WRITE_CHUNK * count // max(1, len(group.rows)))  # JacobianFactors per chunk
+    per = max(1, CHUNK * count // max(1, len(group.rows)))  # JacobianFactors per chunk
     rows = group.rows
     contiguous = rows.size == 0 or (rows[-1] - rows[0] == rows.size - 1 and bool(np.all(np.diff(rows) == 1)))
     for f0 in range(0, count, per):
