@@ -72,9 +72,12 @@ class FactorSet:
         """(m, k) pose indices."""
         raise NotImplementedError
 
-    def _local(self, poses: np.ndarray, jacobians: bool) -> tuple[np.ndarray, np.ndarray | None]:
+    def _local(
+        self, poses: np.ndarray, jacobians: bool, e: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """From the touched poses (m, k, 4, 4): e (m, 6) and, if asked, H (m, k, 6, 6), a new array
-        (``linearize`` whitens it in place)."""
+        (``linearize`` whitens it in place).  ``e`` given: the residual ``residuals`` returned at these
+        poses, which the Jacobians may reuse instead of computing it again (returned as it is)."""
         raise NotImplementedError
 
     # -- shared -------------------------------------------------------------
@@ -91,9 +94,10 @@ class FactorSet:
         """Unwhitened residuals e (m, 6) in the sheet's order, at poses (n, 4, 4)."""
         return self._local(self._touched(poses), jacobians=False)[0]
 
-    def jacobians(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Unwhitened residuals e (m, 6) and left-chart Jacobians H (m, k, 6, 6)."""
-        e, h = self._local(self._touched(poses), jacobians=True)
+    def jacobians(self, poses: np.ndarray, e: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Unwhitened residuals e (m, 6) and left-chart Jacobians H (m, k, 6, 6); ``e`` given: the
+        ``residuals`` at these poses (reused where the Jacobians allow)."""
+        e, h = self._local(self._touched(poses), jacobians=True, e=e)
         return e, h
 
     def _whiten(self, e: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
@@ -106,15 +110,20 @@ class FactorSet:
 
     def costs(self, poses: np.ndarray) -> np.ndarray:
         """Cost of each factor (m,): ``|R e|^2 / 2`` or the robust ``loss(|R e|)``."""
-        return self._whiten(self.residuals(poses))[1]
+        return self.costs_of(self.residuals(poses))
+
+    def costs_of(self, e: np.ndarray) -> np.ndarray:
+        """``costs`` from the unwhitened residuals e (m, 6) that ``residuals`` returned."""
+        return self._whiten(e)[1]
 
     def cost(self, poses: np.ndarray) -> float:
         """Total cost in GTSAM's convention."""
         return float(np.sum(self.costs(poses)))
 
-    def linearize(self, poses: np.ndarray) -> Linearization:
-        """Whitened, robust-weighted residuals and Jacobians at poses (n, 4, 4)."""
-        e, h = self.jacobians(poses)
+    def linearize(self, poses: np.ndarray, e: np.ndarray | None = None) -> Linearization:
+        """Whitened, robust-weighted residuals and Jacobians at poses (n, 4, 4); ``e`` given: the
+        ``residuals`` at these poses (reused where the Jacobians allow: the same numbers, less work)."""
+        e, h = self.jacobians(poses, e)
         r, cost, sqrt_w = self._whiten(e)
         for s in range(h.shape[1]):  # R H in place, one pose's slot at a time (no second (m, k, 6, 6) array)
             np.matmul(self.sqrt_information, h[:, s], out=h[:, s])

@@ -45,9 +45,10 @@ class BetweenFactors(FactorSet):
     def keys(self) -> np.ndarray:
         return np.stack([self.i, self.j], axis=1)
 
-    def _local(self, poses: np.ndarray, jacobians: bool):
+    def _local(self, poses: np.ndarray, jacobians: bool, e: np.ndarray | None = None):
         m = se3.inverse(poses[:, 0] @ self.measured)  # Z^-1 T_i^-1
-        e = se3.log(m @ poses[:, 1])
+        if e is None:
+            e = se3.log(m @ poses[:, 1])
         if not jacobians:
             return e, None
         h = np.empty((len(e), 2, 6, 6))
@@ -73,9 +74,10 @@ class PriorFactors(FactorSet):
     def keys(self) -> np.ndarray:
         return self.i[:, None]
 
-    def _local(self, poses: np.ndarray, jacobians: bool):
+    def _local(self, poses: np.ndarray, jacobians: bool, e: np.ndarray | None = None):
         z_inv = se3.inverse(self.measured)
-        e = se3.log(z_inv @ poses[:, 0])
+        if e is None:
+            e = se3.log(z_inv @ poses[:, 0])
         if not jacobians:
             return e, None
         return e, (jac.left_jacobian_inv(e, self.jacobian) @ se3.adjoint(z_inv))[:, None]

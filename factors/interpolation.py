@@ -69,10 +69,11 @@ class InterpolationFactors(FactorSet):
         touched = self._touched(poses)
         return interpolate_with_jacobian(touched[:, 0], touched[:, 1], self.alpha, False)[0]
 
-    def _local(self, poses: np.ndarray, jacobians: bool):
+    def _local(self, poses: np.ndarray, jacobians: bool, e: np.ndarray | None = None):
         t_alpha, a = interpolate_with_jacobian(poses[:, 0], poses[:, 1], self.alpha, jacobians, self.jacobian)
         z_inv = se3.inverse(self.measured)
-        e = se3.log(z_inv @ t_alpha)
+        if e is None:
+            e = se3.log(z_inv @ t_alpha)
         if not jacobians:
             return e, None
         g = jac.left_jacobian_inv(e, self.jacobian) @ se3.adjoint(z_inv)
@@ -109,11 +110,12 @@ class InterpolatedBetweenFactors(FactorSet):
     def keys(self) -> np.ndarray:
         return np.stack([self.a1, self.a2, self.b1, self.b2], axis=1)
 
-    def _local(self, poses: np.ndarray, jacobians: bool):
+    def _local(self, poses: np.ndarray, jacobians: bool, e: np.ndarray | None = None):
         ta, aa = interpolate_with_jacobian(poses[:, 0], poses[:, 1], self.alpha_a, jacobians, self.jacobian)
         tb, ab = interpolate_with_jacobian(poses[:, 2], poses[:, 3], self.alpha_b, jacobians, self.jacobian)
         m = se3.inverse(ta @ self.measured)  # Z^-1 T_a^-1
-        e = se3.log(m @ tb)
+        if e is None:
+            e = se3.log(m @ tb)
         if not jacobians:
             return e, None
         g = jac.left_jacobian_inv(e, self.jacobian) @ se3.adjoint(m)

@@ -92,7 +92,8 @@ class ConstantVelocityFactors(FactorSet):
     def keys(self) -> np.ndarray:
         return np.stack([self.i0, self.i1, self.i2], axis=1)
 
-    def _local(self, poses: np.ndarray, jacobians: bool):
+    def _local(self, poses: np.ndarray, jacobians: bool, e: np.ndarray | None = None):
+        # e is not reused: the Jacobians need the two logs it is made of
         inv0, inv1 = se3.inverse(poses[:, 0]), se3.inverse(poses[:, 1])
         xi_a = se3.log(inv0 @ poses[:, 1])
         xi_b = se3.log(inv1 @ poses[:, 2])

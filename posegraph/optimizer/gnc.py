@@ -226,10 +226,17 @@ class _Problem:
         self.poses, self.fixed, self.lm_params = poses, fixed, lm_params
         self.active: np.ndarray | None = None
         self.lm = None
+        self._r2: tuple[np.ndarray, np.ndarray] | None = None  # the last poses asked about and their r2
 
     def r2(self, poses: np.ndarray) -> np.ndarray:
+        """Every edge's r2 (m,) at poses (n, 4, 4); the same array asked again gets the same numbers, not
+        computed again (a stage's cost and the next weights are taken at its result)."""
+        if self._r2 is not None and self._r2[0] is poses:
+            return self._r2[1].copy()
         r = np.einsum("mij,mj->mi", self.sqrt_info, self.edges.residuals(poses))
-        return np.einsum("mi,mi->m", r, r)
+        r2 = np.einsum("mi,mi->m", r, r)
+        self._r2 = (poses, r2)
+        return r2.copy()
 
     def tls_cost(self, poses: np.ndarray, c2: float, known: np.ndarray) -> float:
         return tls_cost(self.r2(poses), c2, known, self.factors, poses)

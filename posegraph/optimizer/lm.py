@@ -141,13 +141,21 @@ def _chunks(m: int) -> list[slice]:
 
 def chunked_costs(factor_set: FactorSet, poses: np.ndarray) -> np.ndarray:
     """``factor_set.costs(poses)`` (m,), computed CHUNK factors at a time."""
+    return _evaluate(factor_set, poses)[0]
+
+
+def _evaluate(factor_set: FactorSet, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(costs (m,), unwhitened residuals (m, 6)) of a set at poses, CHUNK factors at a time."""
     m = len(factor_set)
     if m <= CHUNK:
-        return factor_set.costs(poses)
-    out = np.empty(m)
+        e = factor_set.residuals(poses)
+        return factor_set.costs_of(e), e
+    costs, e = np.empty(m), np.empty((m, 6))
     for part in _chunks(m):
-        out[part] = factor_set.take(part).costs(poses)
-    return out
+        piece = factor_set.take(part)
+        e[part] = piece.residuals(poses)
+        costs[part] = piece.costs_of(e[part])
+    return costs, e
 
 
 def _write_jacobians(group: _Group, jacobians: np.ndarray) -> None:
@@ -273,6 +281,7 @@ class LevenbergMarquardt:
         for f in self._damping:
             self._graph.push_back(f)
         self._damping_lambda = None
+        self._evaluated: tuple[np.ndarray, list[np.ndarray]] | None = None  # (poses, residuals) of the last _cost
         self._ordering = self._make_ordering()  # with the damping factors: every free pose is in it
         self._lins: list[Linearization] = []
 
@@ -320,18 +329,29 @@ class LevenbergMarquardt:
         if factor_set.keys.shape != old.keys.shape or not np.array_equal(factor_set.keys, old.keys):
             raise ValueError("the new factor set must touch the same poses as the one it replaces")
         self._factor_sets[index] = factor_set.reframed(self._frame_inv)
+        self._evaluated = None
 
     # -- the same in the working frame ---------------------------------------
     def _cost(self, poses: np.ndarray) -> float:
-        """Per set ``float(np.sum(costs))`` (``FactorSet.cost``), the costs CHUNK factors at a time."""
-        return float(sum(float(np.sum(chunked_costs(fs, poses))) for fs in self._factor_sets))
+        """Per set ``float(np.sum(costs))`` (``FactorSet.cost``), the costs CHUNK factors at a time; the
+        residuals are kept for a linearisation at the same ``poses`` (the same array: an accepted step)."""
+        total, residuals = 0.0, []
+        for fs in self._factor_sets:
+            costs, e = _evaluate(fs, poses)
+            total += float(np.sum(costs))
+            residuals.append(e)
+        self._evaluated = (poses, residuals)
+        return float(total)
 
     def _linearize(self, poses: np.ndarray) -> list[Linearization]:
         """Write the whitened system at ``poses`` into the graph's buffers; return the linearisations."""
         self._lins = []  # the last system's arrays go before the new ones are made
         lins = []
-        for fs, plan in zip(self._factor_sets, self._plans):
-            lin = self._linearize_set(fs, poses)
+        evaluated = self._evaluated
+        known = evaluated[1] if evaluated is not None and evaluated[0] is poses else [None] * len(self._factor_sets)
+        self._evaluated = None
+        for fs, plan, e in zip(self._factor_sets, self._plans, known):
+            lin = self._linearize_set(fs, poses, e)
             for group in plan:
                 _write_jacobians(group, lin.jacobians)
             lins.append(lin)
@@ -339,12 +359,13 @@ class LevenbergMarquardt:
         self._write_rhs([-lin.residual for lin in lins])
         return lins
 
-    def _linearize_set(self, fs: FactorSet, poses: np.ndarray) -> Linearization:
+    def _linearize_set(self, fs: FactorSet, poses: np.ndarray, e: np.ndarray | None = None) -> Linearization:
         """One set's linearisation, the Jacobians (m, k, 6, 6) in the solver's chart, CHUNK factors at a time
-        (every number of a factor depends on its own row only: the same bits as in one pass)."""
+        (every number of a factor depends on its own row only: the same bits as in one pass); ``e`` (m, 6):
+        its residuals at ``poses`` when known."""
         m = len(fs)
         if m <= CHUNK:
-            lin = fs.linearize(poses)
+            lin = fs.linearize(poses, e)
             if self.chart == "right":  # H_right = H_left Ad(T) for each touched pose
                 lin = replace(lin, jacobians=lin.jacobians @ se3.adjoint(poses[lin.keys]))
             return lin
@@ -352,7 +373,7 @@ class LevenbergMarquardt:
         residual, cost = np.empty((m, 6)), np.empty(m)
         jacobians = np.empty((m, keys.shape[1], 6, 6))
         for part in _chunks(m):
-            lin = fs.take(part).linearize(poses)
+            lin = fs.take(part).linearize(poses, None if e is None else e[part])
             residual[part], cost[part] = lin.residual, lin.cost
             if self.chart == "right":
                 np.matmul(lin.jacobians, se3.adjoint(poses[lin.keys]), out=jacobians[part])
