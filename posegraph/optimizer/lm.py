@@ -36,7 +36,6 @@ The default (None) is the chart's own retraction, the only consistent choice.
 
 from __future__ import annotations
 
-import itertools
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -82,6 +81,18 @@ class _Group:
     a_views: list
     b_views: list
     factors: list  # keeps the C++ factors (and so the buffers) alive
+    single: np.ndarray  # (J1,) the JacobianFactors that hold one factor: copied in bulk
+    stacked: np.ndarray  # (J2,) the others: copied one by one
+
+    @classmethod
+    def build(cls, rows, keys, select, bounds) -> _Group:
+        """The group's JacobianFactors (zeros) and their buffers."""
+        heights = np.diff(bounds)
+        factors = _jacobian_factors(keys, heights)
+        a_views = [f.getA() for f in factors]
+        b_views = [f.getb() for f in factors]
+        single, stacked = np.flatnonzero(heights == 1), np.flatnonzero(heights > 1)
+        return cls(rows, keys, select, bounds, a_views, b_views, factors, single, stacked)
 
 
 class _Trial(NamedTuple):
@@ -127,10 +138,7 @@ def _plan(factor_set: FactorSet, variable: np.ndarray) -> list[_Group]:
         keys = row_keys[starts]
         identity = q == k
         select = None if identity else (var_keys[rows][:, :, None] == row_keys[:, None, :]).astype(float)
-        factors = _jacobian_factors(keys, np.diff(bounds))
-        a_views = [f.getA() for f in factors]
-        b_views = [f.getb() for f in factors]
-        groups.append(_Group(rows, keys, select, bounds, a_views, b_views, factors))
+        groups.append(_Group.build(rows, keys, select, bounds))
     return groups
 
 
@@ -158,49 +166,51 @@ def _evaluate(factor_set: FactorSet, poses: np.ndarray) -> tuple[np.ndarray, np.
     return costs, e
 
 
+def _columns(group: _Group, positions: np.ndarray | slice, jacobians: np.ndarray) -> np.ndarray:
+    """The A rows (g, 6, 6q) of the group's rows at ``positions`` from ``jacobians`` (m, k, 6, 6): slots to columns."""
+    h = jacobians[group.rows[positions]]  # (g, k, 6, 6)
+    if group.select is None:
+        return np.swapaxes(h, 1, 2).reshape(h.shape[0], 6, -1)
+    return np.einsum("gsq,gsij->giqj", group.select[positions], h).reshape(h.shape[0], 6, -1)
+
+
 def _write_jacobians(group: _Group, jacobians: np.ndarray) -> None:
-    """Copy a group's rows of ``jacobians`` (m, k, 6, 6) into its JacobianFactors' A buffers (slots to
-    columns; the stacked rows of factors on the same poses), about CHUNK rows at a time."""
-    bounds = group.bounds.tolist()  # JacobianFactor f holds rows bounds[f]:bounds[f + 1] of the group
-    count = len(group.a_views)
-    per = max(1, CHUNK * count // max(1, len(group.rows)))  # JacobianFactors per chunk
-    rows = group.rows
-    contiguous = rows.size == 0 or (rows[-1] - rows[0] == rows.size - 1 and bool(np.all(np.diff(rows) == 1)))
-    for f0 in range(0, count, per):
-        f1 = min(f0 + per, count)
-        lo, hi = bounds[f0], bounds[f1]
-        h = jacobians[rows[0] + lo : rows[0] + hi] if contiguous else jacobians[rows[lo:hi]]  # (g, k, 6, 6)
-        if group.select is None:
-            a = np.swapaxes(h, 1, 2).reshape(hi - lo, 6, -1)
-        else:
-            a = np.einsum("gsq,gsij->giqj", group.select[lo:hi], h).reshape(hi - lo, 6, -1)
-        views = group.a_views[f0:f1]
-        if hi - lo == f1 - f0:  # one factor per JacobianFactor: its (6, w) block as it is
-            for view, block in zip(views, a):
-                view[...] = block
-            continue
-        width = a.shape[2]
-        for f, view in enumerate(views, start=f0):
-            view[...] = a[bounds[f] - lo : bounds[f + 1] - lo].reshape(-1, width)
+    """Copy a group's rows of ``jacobians`` (m, k, 6, 6) into its JacobianFactors' A buffers: those of one
+    factor CHUNK at a time, those that stack the rows of factors on the same poses one by one."""
+    starts, views = group.bounds[group.single], group.a_views
+    for c0 in range(0, group.single.size, CHUNK):
+        for f, block in zip(
+            group.single[c0 : c0 + CHUNK].tolist(), _columns(group, starts[c0 : c0 + CHUNK], jacobians)
+        ):
+            views[f][...] = block
+    for f in group.stacked.tolist():
+        a = _columns(group, slice(group.bounds[f], group.bounds[f + 1]), jacobians)
+        views[f][...] = a.reshape(-1, a.shape[2])
 
 
-def _blocks(group: _Group, rows: np.ndarray) -> list[np.ndarray]:
-    """Per-JacobianFactor blocks of a group's (g, 6, w) Jacobian or (g, 6) residual rows:
-    one row block each, or the stacked rows of the factors that share one JacobianFactor."""
-    if len(group.a_views) == len(group.rows):
-        return list(rows)
-    bounds = group.bounds.tolist()
-    return [rows[lo:hi].reshape((hi - lo) * rows.shape[1], *rows.shape[2:]) for lo, hi in itertools.pairwise(bounds)]
+def _write_b(group: _Group, values: np.ndarray) -> None:
+    """Copy a group's rows of ``values`` (m, 6) into its JacobianFactors' b buffers (stacked where they share one)."""
+    views = group.b_views
+    for f, row in zip(group.single.tolist(), values[group.rows[group.bounds[group.single]]]):
+        views[f][...] = row
+    for f in group.stacked.tolist():
+        views[f][...] = values[group.rows[group.bounds[f] : group.bounds[f + 1]]].reshape(-1)
 
 
 def _jacobian_factors(keys: np.ndarray, heights: np.ndarray) -> list[gtsam.JacobianFactor]:
     """Zero JacobianFactors on the variables ``keys`` (J, q) with ``heights`` (J,) factors (6 rows each) apiece."""
-    if keys.shape[1] in (1, 2) and keys.shape[0] and int(heights.max()) == 1:  # the common case, one call each
-        make, zeros_a, zeros_b = gtsam.JacobianFactor, np.zeros((6, 6)), np.zeros(6)
-        if keys.shape[1] == 1:
-            return [make(k, zeros_a, zeros_b, _UNIT6) for k in keys[:, 0].tolist()]
-        return [make(a, zeros_a, b, zeros_a, zeros_b, _UNIT6) for a, b in keys.tolist()]
-    return [_jacobian_factor(k, 6 * h) for k, h in zip(keys, heights.tolist())]
+    out: list = [None] * len(keys)
+    fast = (heights == 1) & (keys.shape[1] in (1, 2))  # the common case: one wrapper call each
+    make, zeros_a, zeros_b = gtsam.JacobianFactor, np.zeros((6, 6)), np.zeros(6)
+    if keys.shape[1] == 1:
+        made = [make(k, zeros_a, zeros_b, _UNIT6) for k in keys[fast, 0].tolist()]
+    else:
+        made = [make(a, zeros_a, b, zeros_a, zeros_b, _UNIT6) for a, b in keys[fast].tolist()]
+    for f, factor in zip(np.flatnonzero(fast).tolist(), made):
+        out[f] = factor
+    for f in np.flatnonzero(~fast).tolist():
+        out[f] = _jacobian_factor(keys[f], 6 * int(heights[f]))
+    return out
 
 
 def _jacobian_factor(keys: np.ndarray, height: int) -> gtsam.JacobianFactor:
@@ -385,8 +395,7 @@ class LevenbergMarquardt:
         for values, plan in zip(rhs, self._plans):
             values = np.asarray(values, dtype=float)
             for group in plan:
-                for b_view, b_f in zip(group.b_views, _blocks(group, values[group.rows])):
-                    b_view[...] = b_f
+                _write_b(group, values)
 
     def _set_damping(self, lam: float) -> None:
         if lam != self._damping_lambda:
