@@ -166,26 +166,48 @@ def _evaluate(factor_set: FactorSet, poses: np.ndarray) -> tuple[np.ndarray, np.
     return costs, e
 
 
-def _columns(group: _Group, positions: np.ndarray | slice, jacobians: np.ndarray) -> np.ndarray:
-    """The A rows (g, 6, 6q) of the group's rows at ``positions`` from ``jacobians`` (m, k, 6, 6): slots to columns."""
-    h = jacobians[group.rows[positions]]  # (g, k, 6, 6)
+def _columns(group: _Group, positions: slice | np.ndarray, h: np.ndarray) -> np.ndarray:
+    """The A rows (g, 6, 6q) of the group's rows at ``positions``, whose Jacobians are h (g, k, 6, 6):
+    slots to columns."""
     if group.select is None:
         return np.swapaxes(h, 1, 2).reshape(h.shape[0], 6, -1)
     return np.einsum("gsq,gsij->giqj", group.select[positions], h).reshape(h.shape[0], 6, -1)
 
 
+def _write_a(group: _Group, f0: int, f1: int, a: np.ndarray) -> None:
+    """Copy the A rows ``a`` (g, 6, w) of JacobianFactors f0 .. f1-1 (the group's rows from ``bounds[f0]``)
+    into their buffers: those of one factor in bulk, those that stack several one by one."""
+    bounds, views, lo = group.bounds, group.a_views, group.bounds[f0]
+    s0, s1 = np.searchsorted(group.single, [f0, f1])
+    single = group.single[s0:s1]
+    for f, block in zip(single.tolist(), a[bounds[single] - lo]):
+        views[f][...] = block
+    t0, t1 = np.searchsorted(group.stacked, [f0, f1])
+    for f in group.stacked[t0:t1].tolist():
+        views[f][...] = a[bounds[f] - lo : bounds[f + 1] - lo].reshape(-1, a.shape[2])
+
+
+def _covered(plan: list[_Group], m: int) -> np.ndarray:
+    """(m,) True for the factors of a set that are in a JacobianFactor (False: on fixed poses only)."""
+    covered = np.zeros(m, dtype=bool)
+    for group in plan:
+        covered[group.rows] = True
+    return covered
+
+
+def _factor_chunks(group: _Group) -> list[tuple[int, int]]:
+    """JacobianFactor ranges (f0, f1) of about CHUNK rows each (whole JacobianFactors)."""
+    count = len(group.a_views)
+    per = max(1, CHUNK * count // max(1, len(group.rows)))
+    return [(f0, min(f0 + per, count)) for f0 in range(0, count, per)]
+
+
 def _write_jacobians(group: _Group, jacobians: np.ndarray) -> None:
-    """Copy a group's rows of ``jacobians`` (m, k, 6, 6) into its JacobianFactors' A buffers: those of one
-    factor CHUNK at a time, those that stack the rows of factors on the same poses one by one."""
-    starts, views = group.bounds[group.single], group.a_views
-    for c0 in range(0, group.single.size, CHUNK):
-        for f, block in zip(
-            group.single[c0 : c0 + CHUNK].tolist(), _columns(group, starts[c0 : c0 + CHUNK], jacobians)
-        ):
-            views[f][...] = block
-    for f in group.stacked.tolist():
-        a = _columns(group, slice(group.bounds[f], group.bounds[f + 1]), jacobians)
-        views[f][...] = a.reshape(-1, a.shape[2])
+    """Copy a group's rows of ``jacobians`` (m, k, 6, 6) into its JacobianFactors' A buffers, about CHUNK
+    rows at a time."""
+    for f0, f1 in _factor_chunks(group):
+        rows = slice(group.bounds[f0], group.bounds[f1])
+        _write_a(group, f0, f1, _columns(group, rows, jacobians[group.rows[rows]]))
 
 
 def _write_b(group: _Group, values: np.ndarray) -> None:
@@ -282,10 +304,13 @@ class LevenbergMarquardt:
         self.n_free = int(self._free.sum())
         self._plans = [_plan(fs, variable) if len(fs) else [] for fs in self._factor_sets]
         self._graph = gtsam.GaussianFactorGraph()
+        self._undamped = gtsam.GaussianFactorGraph()  # the same factors without the damping: the linearised cost
         for plan in self._plans:
             for group in plan:
                 for f in group.factors:
                     self._graph.push_back(f)  # shares the factor (add would copy it)
+                    self._undamped.push_back(f)
+        self._in_graph = [_covered(plan, len(fs)) for plan, fs in zip(self._plans, self._factor_sets)]
         self._damping = _jacobian_factors(np.arange(self.n_free)[:, None], np.ones(self.n_free, dtype=int))
         self._damping_views = [f.getA() for f in self._damping]
         for f in self._damping:
@@ -293,7 +318,7 @@ class LevenbergMarquardt:
         self._damping_lambda = None
         self._evaluated: tuple[np.ndarray, list[np.ndarray]] | None = None  # (poses, residuals) of the last _cost
         self._ordering = self._make_ordering()  # with the damping factors: every free pose is in it
-        self._lins: list[Linearization] = []
+        self._residuals: list[np.ndarray] = []  # the whitened residuals (m, 6) of the system in the buffers
 
     def _make_ordering(self) -> gtsam.Ordering:
         kind = self.params.ordering.lower()
@@ -319,7 +344,7 @@ class LevenbergMarquardt:
             self._write_rhs(rhs)
         step = self._solve(damping)
         if rhs is not None:
-            self._write_rhs([-lin.residual for lin in self._lins])
+            self._write_rhs([-r for r in self._residuals])
         return step
 
     def jacobian_times(self, lin: Linearization, delta: np.ndarray) -> np.ndarray:
@@ -353,21 +378,54 @@ class LevenbergMarquardt:
         self._evaluated = (poses, residuals)
         return float(total)
 
+    def _known_residuals(self, poses: np.ndarray) -> list[np.ndarray | None]:
+        """The residuals of the last cost evaluation when it was at ``poses`` (the same array), else Nones."""
+        evaluated, self._evaluated = self._evaluated, None
+        if evaluated is not None and evaluated[0] is poses:
+            return evaluated[1]
+        return [None] * len(self._factor_sets)
+
     def _linearize(self, poses: np.ndarray) -> list[Linearization]:
         """Write the whitened system at ``poses`` into the graph's buffers; return the linearisations."""
-        self._lins = []  # the last system's arrays go before the new ones are made
+        self._residuals = []  # the last system's arrays go before the new ones are made
         lins = []
-        evaluated = self._evaluated
-        known = evaluated[1] if evaluated is not None and evaluated[0] is poses else [None] * len(self._factor_sets)
-        self._evaluated = None
-        for fs, plan, e in zip(self._factor_sets, self._plans, known):
+        for fs, plan, e in zip(self._factor_sets, self._plans, self._known_residuals(poses)):
             lin = self._linearize_set(fs, poses, e)
             for group in plan:
                 _write_jacobians(group, lin.jacobians)
             lins.append(lin)
-        self._lins = lins
-        self._write_rhs([-lin.residual for lin in lins])
+        self._residuals = [lin.residual for lin in lins]
+        self._write_rhs([-r for r in self._residuals])
         return lins
+
+    def _linearize_into(self, poses: np.ndarray) -> list[np.ndarray]:
+        """``_linearize`` without the (m, k, 6, 6) Jacobians of any set: each chunk of a group's factors is
+        linearised and copied into its JacobianFactors at once (the same numbers).  Returns the whitened
+        residuals (m, 6) of each set."""
+        self._residuals = []
+        residuals = []
+        for fs, plan, covered, e in zip(self._factor_sets, self._plans, self._in_graph, self._known_residuals(poses)):
+            r = np.empty((len(fs), 6))
+            for group in plan:
+                for f0, f1 in _factor_chunks(group):
+                    rows = group.rows[group.bounds[f0] : group.bounds[f1]]
+                    lin = self._linearize_rows(fs, rows, poses, e)
+                    r[rows] = lin.residual
+                    _write_a(group, f0, f1, _columns(group, slice(group.bounds[f0], group.bounds[f1]), lin.jacobians))
+            rest = np.flatnonzero(~covered)  # factors on fixed poses only: constant
+            if rest.size:
+                r[rest] = fs.take(rest).linearize(poses, None if e is None else e[rest]).residual
+            residuals.append(r)
+        self._residuals = residuals
+        self._write_rhs([-r for r in residuals])
+        return residuals
+
+    def _linearize_rows(self, fs: FactorSet, rows: np.ndarray, poses: np.ndarray, e: np.ndarray | None):
+        """The linearisation of the factors ``rows`` of a set (the solver's chart)."""
+        lin = fs.take(rows).linearize(poses, None if e is None else e[rows])
+        if self.chart == "right":  # H_right = H_left Ad(T) for each touched pose
+            np.matmul(lin.jacobians, se3.adjoint(poses[lin.keys]), out=lin.jacobians)
+        return lin
 
     def _linearize_set(self, fs: FactorSet, poses: np.ndarray, e: np.ndarray | None = None) -> Linearization:
         """One set's linearisation, the Jacobians (m, k, 6, 6) in the solver's chart, CHUNK factors at a time
@@ -406,24 +464,25 @@ class LevenbergMarquardt:
 
     def _solve(self, lam: float) -> np.ndarray | None:
         """The damped step (n_free, 6), or None when the system is indeterminate."""
+        values = self._solve_values(lam)
+        return None if values is None else values.vector().reshape(self.n_free, 6)
+
+    def _solve_values(self, lam: float) -> gtsam.VectorValues | None:
+        """The damped step as GTSAM's VectorValues, or None when the system is indeterminate."""
         self._set_damping(lam)
         try:
-            delta = self._graph.optimize(self._ordering)
+            return self._graph.optimize(self._ordering)
         except RuntimeError as exc:  # GTSAM's IndeterminantLinearSystemException
             if "ndetermina" in str(exc):
                 return None
             raise
-        return delta.vector().reshape(self.n_free, 6)
 
-    def _linearized_decrease(self, lins: list[Linearization], delta: np.ndarray) -> tuple[float, float]:
-        """(old, old - new) of the linearised cost 0.5 |r + H d|^2 over all factors."""
-        old = new = 0.0
-        for lin in lins:
-            r = lin.residual
-            old += 0.5 * float(np.einsum("mi,mi->", r, r))
-            rn = r + self.jacobian_times(lin, delta)
-            new += 0.5 * float(np.einsum("mi,mi->", rn, rn))
-        return old, old - new
+    def _linearized_decrease(self, delta: gtsam.VectorValues) -> tuple[float, float]:
+        """(old, old - new) of the linearised cost 0.5 |r + H d|^2 over all factors, as GTSAM's LM takes
+        it: the undamped system's error at the step (the factors on fixed poses only are constant)."""
+        old = sum(0.5 * float(np.einsum("mi,mi->", r, r)) for r in self._residuals)
+        inside = sum(0.5 * float(np.einsum("mi,mi->", r[c], r[c])) for r, c in zip(self._residuals, self._in_graph))
+        return old, inside - self._undamped.error(delta)
 
     def _retract(self, poses: np.ndarray, delta: np.ndarray) -> np.ndarray:
         """T <- exp(d^) T (left) or T exp(d^) (right) for every free pose; d read as P d when swapped."""
@@ -436,15 +495,17 @@ class LevenbergMarquardt:
         return out
 
     # -- the loop ------------------------------------------------------------
-    def _trial(self, lins: list[Linearization], poses: np.ndarray, cost: float, lam: float) -> _Trial:
-        """Solve for the step at damping ``lam`` and judge it as GTSAM does (model fidelity)."""
+    def _trial(self, poses: np.ndarray, cost: float, lam: float) -> _Trial:
+        """Solve for the step at damping ``lam`` (the system in the buffers) and judge it as GTSAM does
+        (model fidelity)."""
         p = self.params
-        delta = self._solve(lam)
-        if delta is None:
+        values = self._solve_values(lam)
+        if values is None:
             return _Trial(False, False, poses, cost, 0.0)
-        old_lin, lin_decrease = self._linearized_decrease(lins, delta)
+        old_lin, lin_decrease = self._linearized_decrease(values)
         if lin_decrease < 0:
             return _Trial(False, False, poses, cost, 0.0)
+        delta = values.vector().reshape(self.n_free, 6)
         trial = self._retract(poses, delta)
         trial_cost = self._cost(trial)
         change = cost - trial_cost
@@ -458,9 +519,9 @@ class LevenbergMarquardt:
         """One outer iteration: linearise, then raise the damping until a step is accepted, the
         cost stops changing, or lambda reaches its limit.  (trial, new lambda, limit reached)."""
         p = self.params
-        lins = self._linearize(poses)
+        self._linearize_into(poses)
         while True:
-            trial = self._trial(lins, poses, cost, lam)
+            trial = self._trial(poses, cost, lam)
             if trial.accepted:
                 return trial, max(p.lambda_lower, lam / p.lambda_factor), False
             if trial.stop:
