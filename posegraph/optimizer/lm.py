@@ -1,7 +1,8 @@
 """posegraph's own optimiser: the sheet's batched factors in a left-perturbation Levenberg-Marquardt.
 
-Each iteration linearises every factor set in one numpy pass (whitened
-residuals (m, 6), left Jacobians (m, k, 6, 6)), writes the numbers into a
+Each iteration linearises every factor set with numpy, ``CHUNK`` factors at a
+time (whitened residuals (c, 6), left Jacobians (c, k, 6, 6); the residuals of
+the cost evaluated at the accepted step are reused), writes the numbers into a
 ``gtsam.GaussianFactorGraph`` whose structure is built once (the
 JacobianFactors' A and b are updated in place through the buffers that
 ``getA()`` / ``getb()`` return: the wrapper hands out views of the C++ matrices,
@@ -9,8 +10,9 @@ not copies, which ``tests/test_solve.py`` checks so that a GTSAM upgrade that
 changes it fails loudly), lets
 GTSAM eliminate it (COLAMD or METIS ordering, multifrontal Cholesky), and
 retracts ``T <- exp(d^) T`` for all free poses at once.  The step control is
-GTSAM's: the same damping schedule, model-fidelity test and convergence checks
-(see ``LMParams``).  The paths differ from GTSAM's in general, since the
+GTSAM's: the same damping schedule, model-fidelity test (the linearised
+decrease from the undamped system's error at the step, as GTSAM's LM takes it)
+and convergence checks (see ``LMParams``).  The paths differ from GTSAM's in general, since the
 damping ``lambda |d|^2`` is measured in the left chart here and in the right
 one there; both end at the same optimum.
 
