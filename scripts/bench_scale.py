@@ -1,6 +1,6 @@
 """The whole command at scale: ``posegraph optimize`` against the GTSAM script on large synthetic graphs.
 
-Graphs from ``posegraph.graph.synthetic.make_graph`` (sphere, torus, grid; 1.5-3 edges per pose), written
+Graphs from ``posegraph.graph.synthetic.make_graph`` (sphere, helix, grid; 1.5-3 edges per pose), written
 as g2o files; for each, whole processes in turn, ``--repeat`` pairs: ``posegraph optimize X.g2o -o out.g2o
 -q`` (its defaults: ``--init auto``, the posegraph backend) against the few lines of GTSAM a user would
 write (``scripts/bench_solve.py``'s ``GTSAM_SCRIPT``: ``readG2o``, a prior on the first pose, default
@@ -8,7 +8,7 @@ write (``scripts/bench_solve.py``'s ``GTSAM_SCRIPT``: ``readG2o``, a prior on th
 child from the kernel's accounting, the median ratios, the final costs and their relative difference; then,
 per tool and shape, the exponent of a least-squares fit ``time ~ poses^k`` over the sizes run.
 
-    python scripts/bench_scale.py [--sizes 10000,100000,300000] [--shapes sphere,torus,grid] [--repeat 1]
+    python scripts/bench_scale.py [--sizes 10000,100000,300000] [--shapes sphere,helix,grid] [--repeat 1]
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ def exponent(sizes: list[int], times: list[float]) -> float:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     p.add_argument("--sizes", default="10000,100000,300000", help="comma-separated numbers of poses")
-    p.add_argument("--shapes", default="sphere,torus,grid", help="comma-separated make_graph shapes")
+    p.add_argument("--shapes", default="sphere,helix,grid", help="comma-separated make_graph shapes")
     p.add_argument("--repeat", type=int, default=1, help="pairs of runs per graph (medians)")
     args = p.parse_args(argv)
     sizes = [int(s) for s in args.sizes.split(",") if s]

@@ -5,6 +5,8 @@ Shapes (each a path of poses with odometry edges along it, plus loop closures):
 - ``sphere``: rings of latitude walked one after the other (as sphere2500);
   loop closures to the same column of the previous ring.
 - ``torus``: the same on a torus, rings around the tube.
+- ``helix``: a spiral climbing a cylinder, ``PER_TURN`` poses a turn (fewer on
+  small graphs); loop closures to the pose one turn below.
 - ``grid``: a snake walk through a cubic lattice (as the 3D grid graphs);
   loop closures between lattice neighbours not consecutive on the path.
 - ``random_walk``: random body-frame motions; loop closures between poses
@@ -37,7 +39,8 @@ __all__ = [
     "add_false_loop_closures",
 ]
 
-SHAPES = ("sphere", "torus", "grid", "random_walk")
+SHAPES = ("sphere", "torus", "helix", "grid", "random_walk")
+PER_TURN = 100  # helix poses a turn: a circle of about 1 m steps
 
 
 @dataclass(frozen=True)
@@ -108,6 +111,17 @@ def _torus(n: int, rng: np.random.Generator, big: float = 30.0, small: float = 1
     return poses, closures
 
 
+def _helix(n: int, rng: np.random.Generator, rise: float = 2.0):
+    per_turn = min(PER_TURN, max(8, n // 3))  # at least three turns
+    radius = per_turn / (2 * np.pi)  # steps of about 1 m
+    k = np.arange(n)
+    angle = 2 * np.pi * k / per_turn
+    pos = np.stack([radius * np.cos(angle), radius * np.sin(angle), rise * k / per_turn], axis=1)
+    poses = _frames(pos, np.broadcast_to([0.0, 0.0, 1.0], pos.shape).copy())
+    below = k - per_turn
+    return poses, np.stack([below[below >= 0], k[below >= 0]], axis=1)
+
+
 def _grid(n: int, rng: np.random.Generator, spacing: float = 1.0):
     side = max(2, int(np.ceil(n ** (1 / 3))))
     k = np.arange(n)
@@ -169,9 +183,8 @@ def make_graph(
     if n_poses < 3:
         raise ValueError("a synthetic graph needs at least 3 poses")
     rng = np.random.default_rng(seed)
-    truth, closures = {"sphere": _sphere, "torus": _torus, "grid": _grid, "random_walk": _random_walk}[shape](
-        n_poses, rng
-    )
+    makers = {"sphere": _sphere, "torus": _torus, "helix": _helix, "grid": _grid, "random_walk": _random_walk}
+    truth, closures = makers[shape](n_poses, rng)
     n = truth.shape[0]
     odometry = np.stack([np.arange(n - 1), np.arange(1, n)], axis=1)
     pairs = np.concatenate([odometry, closures.reshape(-1, 2)], axis=0).astype(np.intp)
