@@ -85,6 +85,7 @@ class _Group:
     factors: list  # keeps the C++ factors (and so the buffers) alive
     single: np.ndarray  # (J1,) the JacobianFactors that hold one factor: copied in bulk
     stacked: np.ndarray  # (J2,) the others: copied one by one
+    chunks: list  # (f0, f1, the set's rows of JacobianFactors f0 .. f1-1: a slice where consecutive)
 
     @classmethod
     def build(cls, rows, keys, select, bounds) -> _Group:
@@ -94,7 +95,15 @@ class _Group:
         a_views = [f.getA() for f in factors]
         b_views = [f.getb() for f in factors]
         single, stacked = np.flatnonzero(heights == 1), np.flatnonzero(heights > 1)
-        return cls(rows, keys, select, bounds, a_views, b_views, factors, single, stacked)
+        count = len(factors)
+        per = max(1, CHUNK * count // max(1, len(rows)))  # JacobianFactors of about CHUNK rows
+        chunks = []
+        for f0 in range(0, count, per):
+            f1 = min(f0 + per, count)
+            part = rows[bounds[f0] : bounds[f1]]
+            consecutive = part.size and part[-1] - part[0] == part.size - 1 and bool(np.all(np.diff(part) == 1))
+            chunks.append((f0, f1, slice(int(part[0]), int(part[-1]) + 1) if consecutive else part))
+        return cls(rows, keys, select, bounds, a_views, b_views, factors, single, stacked, chunks)
 
 
 class _Trial(NamedTuple):
@@ -197,19 +206,11 @@ def _covered(plan: list[_Group], m: int) -> np.ndarray:
     return covered
 
 
-def _factor_chunks(group: _Group) -> list[tuple[int, int]]:
-    """JacobianFactor ranges (f0, f1) of about CHUNK rows each (whole JacobianFactors)."""
-    count = len(group.a_views)
-    per = max(1, CHUNK * count // max(1, len(group.rows)))
-    return [(f0, min(f0 + per, count)) for f0 in range(0, count, per)]
-
-
 def _write_jacobians(group: _Group, jacobians: np.ndarray) -> None:
     """Copy a group's rows of ``jacobians`` (m, k, 6, 6) into its JacobianFactors' A buffers, about CHUNK
     rows at a time."""
-    for f0, f1 in _factor_chunks(group):
-        rows = slice(group.bounds[f0], group.bounds[f1])
-        _write_a(group, f0, f1, _columns(group, rows, jacobians[group.rows[rows]]))
+    for f0, f1, rows in group.chunks:
+        _write_a(group, f0, f1, _columns(group, slice(group.bounds[f0], group.bounds[f1]), jacobians[rows]))
 
 
 def _write_b(group: _Group, values: np.ndarray) -> None:
@@ -409,8 +410,7 @@ class LevenbergMarquardt:
         for fs, plan, covered, e in zip(self._factor_sets, self._plans, self._in_graph, self._known_residuals(poses)):
             r = np.empty((len(fs), 6))
             for group in plan:
-                for f0, f1 in _factor_chunks(group):
-                    rows = group.rows[group.bounds[f0] : group.bounds[f1]]
+                for f0, f1, rows in group.chunks:
                     lin = self._linearize_rows(fs, rows, poses, e)
                     r[rows] = lin.residual
                     _write_a(group, f0, f1, _columns(group, slice(group.bounds[f0], group.bounds[f1]), lin.jacobians))
@@ -422,8 +422,8 @@ class LevenbergMarquardt:
         self._write_rhs([-r for r in residuals])
         return residuals
 
-    def _linearize_rows(self, fs: FactorSet, rows: np.ndarray, poses: np.ndarray, e: np.ndarray | None):
-        """The linearisation of the factors ``rows`` of a set (the solver's chart)."""
+    def _linearize_rows(self, fs: FactorSet, rows: slice | np.ndarray, poses: np.ndarray, e: np.ndarray | None):
+        """The linearisation of the factors ``rows`` (a slice or indices) of a set (the solver's chart)."""
         lin = fs.take(rows).linearize(poses, None if e is None else e[rows])
         if self.chart == "right":  # H_right = H_left Ad(T) for each touched pose
             np.matmul(lin.jacobians, se3.adjoint(poses[lin.keys]), out=lin.jacobians)
