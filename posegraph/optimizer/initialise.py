@@ -12,7 +12,10 @@ system singular; for badly scaled information see below):
    and different right-hand sides (from the anchors), so the matrix is
    factored once (``R^T R = A^T A``, GTSAM's sequential elimination of the
    d-dimensional system) and each row solved by two triangular solves,
-   ``x = R^-1 R^-T A^T b``.  ``kappa_k = dof / (2 tr(Sigma_R,k))`` with
+   ``x = R^-1 R^-T A^T b``.  In 2D one solve does: with ``J`` the quarter
+   turn, row 1 of a rotation is ``J`` row 0, and ``J`` commutes with every
+   ``Z^T``, so ``J x`` solves row 1's problem when ``x`` solves row 0's (the
+   anchors' rows are related by ``J`` too).  ``kappa_k = dof / (2 tr(Sigma_R,k))`` with
    ``Sigma_R,k`` the inverse of the edge's rotation information block (SE-Sync's
    information-divergence-minimising isotropic weight; dof = 3 in 3D, 1 in 2D).
 2. Translations, rotations fixed: minimise ``sum_k |L_k (R_i^T (t_j - t_i) - t_k)|^2``
@@ -48,6 +51,7 @@ from posegraph.lie.rotations import nearest_rotation
 __all__ = ["PULL", "EdgeSystem", "rotation_weights", "chordal", "chordal_rotations", "spanning_tree", "chordal_or_tree"]
 
 PULL = 1e-12  # weight of the pull towards the file's poses, relative to the largest weight (fallback only)
+_QUARTER_TURN = np.array([[0.0, -1.0], [1.0, 0.0]])  # J: row 1 of a 2D rotation is J times row 0
 
 
 def _known_moved(
@@ -283,19 +287,26 @@ def chordal_rotations(
     known = graph.poses[:, :d, :d]
     r = known.copy()
     system.fill(a_i, a_j, None, known[:, 0])
-    bayes_net = None
-    if system.ordering is not None:
+    solved = system.ordering is None
+    if d == 2 and not solved:  # row 1 is row 0 turned by a right angle (see the module notes): one solve
+        x = _solve(system, known[:, 0])
+        if x is not None:
+            r[system.free, 0] = x[system.free]
+            r[system.free, 1] = x[system.free] @ _QUARTER_TURN.T
+            solved = True
+    elif not solved:
         try:
             bayes_net = system.graph.eliminateSequential(system.ordering)
         except RuntimeError as exc:
             if "ndetermina" not in str(exc):
                 raise
-    if bayes_net is not None:
-        for a in range(d):  # row a of every rotation: the same matrix, the anchors' row a on the right
-            rhs = _known_moved(system.free, i, j, a_i, a_j, None, known[:, a])
-            x = bayes_net.backSubstitute(bayes_net.backSubstituteTranspose(system.gradient(a_i, a_j, rhs)))
-            r[system.free, a] = x.vector().reshape(-1, d)
-    elif system.ordering is not None:
+        else:
+            for a in range(d):  # row a of every rotation: the same matrix, the anchors' row a on the right
+                rhs = _known_moved(system.free, i, j, a_i, a_j, None, known[:, a])
+                x = bayes_net.backSubstitute(bayes_net.backSubstituteTranspose(system.gradient(a_i, a_j, rhs)))
+                r[system.free, a] = x.vector().reshape(-1, d)
+            solved = True
+    if not solved:
         eye_d = np.eye(d)
         big_i = -w * np.einsum("ab,kcd->kadbc", eye_d, z_rot).reshape(-1, d * d, d * d)
         big_j = np.ascontiguousarray(w * np.broadcast_to(np.eye(d * d), big_i.shape))
