@@ -64,7 +64,7 @@ ORDERINGS = {
 
 __all__ = ["LevenbergMarquardt", "CHARTS", "RETRACTIONS", "ORDERINGS", "CHUNK", "chunked_costs"]
 
-CHUNK = 2048  # factors linearised, costed and copied into GTSAM at a time: (CHUNK, k, 6, 6) temporaries near 1 MB
+CHUNK = 1024  # factors linearised, costed and copied into GTSAM at a time: (CHUNK, k, 6, 6) temporaries of 0.6 MB
 
 
 @dataclass
