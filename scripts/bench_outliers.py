@@ -19,7 +19,7 @@ inliers and threshold), ``gtsam-huber`` / ``gtsam-cauchy`` (GTSAM LM), ``pg-hube
 (posegraph's LM, 3D); Huber and Cauchy at ``k = sqrt(chi2_inv(0.99, dof))``, the GNC threshold's root.
 On 2D graphs posegraph hands GNC and robust losses to GTSAM, so only the GTSAM rows are run.
 
-    python scripts/bench_outliers.py [--graphs a,b] [--rates 0.1,0.3] [--seeds 3] [--json F] [--plot F]
+    python scripts/bench_outliers.py [--graphs a,b] [--rates 0.1,0.3] [--seeds 3] [--threshold C2] [--json F] [--plot F]
     python scripts/bench_outliers.py --write smallGrid3D:0.3:0 OUT.g2o   # one graph with its false edges
 """
 
@@ -59,8 +59,8 @@ def robust_rejected(graph, poses: np.ndarray, loss) -> np.ndarray:
     return np.flatnonzero(loss.weight(np.sqrt(edge_r2(graph, poses))) < 0.5)
 
 
-def run_method(method: str, graph, init: str):
-    """(result, rejected edge indices) of one method."""
+def run_method(method: str, graph, init: str, threshold: float | None = None):
+    """(result, rejected edge indices) of one method; ``threshold``: GNC's c2 (None: the chi-square default)."""
     from factors.loss import Cauchy, Huber
     from posegraph.optimizer import GncParams, solve
     from posegraph.optimizer.gnc import default_threshold
@@ -69,18 +69,20 @@ def run_method(method: str, graph, init: str):
     backend = "posegraph" if method.startswith("pg-") else "gtsam"
     kind = method.split("-", 1)[1]
     if kind == "gnc":
-        result = solve(graph, backend=backend, init=init, gnc=GncParams())
+        result = solve(graph, backend=backend, init=init, gnc=GncParams(threshold=threshold))
         return result, result.robust.rejected
     loss = Huber(k) if kind == "huber" else Cauchy(k)
     result = solve(graph, backend=backend, init="file" if init == "auto" else init, loss=loss)
     return result, robust_rejected(graph, result.poses, loss)
 
 
-def measure(method: str, graph, truth_graph, outliers: np.ndarray, ref_cost: float, ref_poses, init: str) -> dict:
+def measure(
+    method: str, graph, truth_graph, outliers: np.ndarray, ref_cost: float, ref_poses, init: str, threshold=None
+) -> dict:
     from posegraph.optimizer import graph_cost
 
     t0 = time.perf_counter()
-    result, rejected = run_method(method, graph, init)
+    result, rejected = run_method(method, graph, init, threshold)
     wall = time.perf_counter() - t0
     injected = set(outliers.tolist())
     hit = len(injected & set(rejected.tolist()))
@@ -100,7 +102,7 @@ def measure(method: str, graph, truth_graph, outliers: np.ndarray, ref_cost: flo
     }
 
 
-def bench(graphs, rates, seeds: int, init: str, log, only=None) -> list[dict]:
+def bench(graphs, rates, seeds: int, init: str, log, only=None, threshold=None) -> list[dict]:
     from posegraph.io import datasets
     from posegraph.optimizer import solve
 
@@ -120,8 +122,8 @@ def bench(graphs, rates, seeds: int, init: str, log, only=None) -> list[dict]:
             for seed in range(seeds):
                 noisy, outliers = add_false_loop_closures(graph, rate, seed)
                 for method in methods:
-                    row = measure(method, noisy, graph, outliers, ref.final_cost, ref.poses, init)
-                    row.update(graph=name, rate=rate, seed=seed, outliers=int(outliers.size))
+                    row = measure(method, noisy, graph, outliers, ref.final_cost, ref.poses, init, threshold)
+                    row.update(graph=name, rate=rate, seed=seed, outliers=int(outliers.size), threshold=threshold)
                     rows.append(row)
                     log(_line(row))
     return rows
@@ -232,6 +234,7 @@ def main(argv=None) -> int:
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--init", default="auto", help="the start: auto (see above), file, chordal, spanning-tree")
     p.add_argument("--methods", help="comma-separated subset of the methods (default all)")
+    p.add_argument("--threshold", type=float, help="GNC's threshold on |R e|^2 (default: the chi-square quantile)")
     p.add_argument("--json", help="write every run's numbers here")
     p.add_argument("--plot", help="recall and RMSE against the outlier rate (PNG)")
     p.add_argument("--markdown", help="write the summary table here (markdown)")
@@ -252,7 +255,8 @@ def main(argv=None) -> int:
             with open(name) as f:
                 rows += [r for r in json.load(f) if r["graph"] in graphs]
     else:
-        rows = bench(graphs, rates, args.seeds, args.init, log, args.methods.split(",") if args.methods else None)
+        only = args.methods.split(",") if args.methods else None
+        rows = bench(graphs, rates, args.seeds, args.init, log, only, args.threshold)
     table = summary(rows)
     print(markdown(table))
     if args.json:
