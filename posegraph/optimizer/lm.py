@@ -223,32 +223,36 @@ def _write_b(group: _Group, values: np.ndarray) -> None:
 
 
 def _jacobian_factors(keys: np.ndarray, heights: np.ndarray) -> list[gtsam.JacobianFactor]:
-    """Zero JacobianFactors on the variables ``keys`` (J, q) with ``heights`` (J,) factors (6 rows each) apiece."""
+    """Zero JacobianFactors on the variables ``keys`` (J, q) with ``heights`` (J,) factors (6 rows each) apiece:
+    one wrapper call each for up to three keys (the zero blocks and the unit model shared per height)."""
+    q = keys.shape[1]
+    if q > 3:
+        return [_jacobian_factor(k, 6 * int(h)) for k, h in zip(keys, heights.tolist())]
     out: list = [None] * len(keys)
-    fast = (heights == 1) & (keys.shape[1] in (1, 2))  # the common case: one wrapper call each
-    make, zeros_a, zeros_b = gtsam.JacobianFactor, np.zeros((6, 6)), np.zeros(6)
-    if keys.shape[1] == 1:
-        made = [make(k, zeros_a, zeros_b, _UNIT6) for k in keys[fast, 0].tolist()]
-    else:
-        made = [make(a, zeros_a, b, zeros_a, zeros_b, _UNIT6) for a, b in keys[fast].tolist()]
-    for f, factor in zip(np.flatnonzero(fast).tolist(), made):
-        out[f] = factor
-    for f in np.flatnonzero(~fast).tolist():
-        out[f] = _jacobian_factor(keys[f], 6 * int(heights[f]))
+    make = gtsam.JacobianFactor
+    for height in sorted(set(heights.tolist())):
+        at = np.flatnonzero(heights == height)
+        rows = 6 * int(height)
+        unit = _UNIT6 if rows == 6 else gtsam.noiseModel.Unit.Create(rows)
+        zeros_a, zeros_b = np.zeros((rows, 6)), np.zeros(rows)
+        if q == 1:
+            made = [make(a, zeros_a, zeros_b, unit) for a in keys[at, 0].tolist()]
+        elif q == 2:
+            made = [make(a, zeros_a, b, zeros_a, zeros_b, unit) for a, b in keys[at].tolist()]
+        else:
+            made = [make(a, zeros_a, b, zeros_a, c, zeros_a, zeros_b, unit) for a, b, c in keys[at].tolist()]
+        for f, factor in zip(at.tolist(), made):
+            out[f] = factor
     return out
 
 
 def _jacobian_factor(keys: np.ndarray, height: int) -> gtsam.JacobianFactor:
-    """A zero JacobianFactor of ``height`` rows on 6-dimensional variables ``keys``."""
-    unit = _UNIT6 if height == 6 else gtsam.noiseModel.Unit.Create(height)
+    """A zero JacobianFactor of ``height`` rows on more than three 6-dimensional variables ``keys``.
+
+    The wrapper's constructors stop at three keys: one factor holding every row on the first three is
+    combined with row-less factors on the others."""
+    unit = gtsam.noiseModel.Unit.Create(height)
     zeros_a, zeros_b = np.zeros((height, 6)), np.zeros(height)
-    if len(keys) <= 3:
-        args = []
-        for key in keys:
-            args += [int(key), zeros_a]
-        return gtsam.JacobianFactor(*args, zeros_b, unit)
-    # more than three keys (the wrapper's constructors stop at three): combine one factor holding
-    # every row on the first three keys with row-less factors on the others
     graph = gtsam.GaussianFactorGraph()
     graph.add(gtsam.JacobianFactor(int(keys[0]), zeros_a, int(keys[1]), zeros_a, int(keys[2]), zeros_a, zeros_b, unit))
     empty = gtsam.noiseModel.Unit.Create(0)
