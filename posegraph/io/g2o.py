@@ -767,12 +767,12 @@ def format_g2o(graph: PoseGraph) -> str:
     texts: list[str | None] = [None] * copy.size
     for v in np.flatnonzero(copy[:n] < 0).tolist():
         tag = str(vtags[v])
-        texts[v] = f"{tag} {ids[v]} " + " ".join(map(repr, vparams[v, : TAGS[tag].npose].tolist()))
+        texts[v] = f"{tag} {ids[v]} " + " ".join(map(float.__repr__, vparams[v, : TAGS[tag].npose].tolist()))
     width = _POSE_WIDTH[dim]
     for e in np.flatnonzero(copy[n : n + m] < 0).tolist():
         tag = str(etags[e])
         row = eparams[e].tolist()
-        texts[n + e] = f"{tag} {a[e]} {b[e]} " + " ".join(map(repr, row[: TAGS[tag].npose] + row[width:]))
+        texts[n + e] = f"{tag} {a[e]} {b[e]} " + " ".join(map(float.__repr__, row[: TAGS[tag].npose] + row[width:]))
     for x in np.flatnonzero(copy[n + m :] < 0).tolist():
         texts[n + m + x] = extra[x][1]
     order = _file_order(vk, ek, xk)

@@ -188,7 +188,7 @@ def _pose_fields(traj: Trajectory, layout: str, cells: np.ndarray, values: np.nd
         se2 = rot.se2_to_matrix(values[:, 2:5])
         lifted = np.zeros((n, 3, 3))
         lifted[:, :2, :2], lifted[:, 2, 2] = se2[:, :2, :2], 1.0
-        text = np.array([list(map(repr, q)) for q in planar_quaternions(values[:, 4]).tolist()], dtype=object)
+        text = np.array([list(map(float.__repr__, q)) for q in planar_quaternions(values[:, 4]).tolist()], dtype=object)
         same = (lifted == poses[:, :3, :3]).all(axis=(1, 2))
         return Fields(translation, t_ok, text.reshape(n, 4), same, QUATERNION)
     c, norms = quaternion_rotations(values[:, list(ri)])

@@ -224,7 +224,7 @@ def _fill_reprs(cells: np.ndarray, values: np.ndarray) -> np.ndarray:
     """``cells`` (object) with ``repr`` of ``values`` where a cell is None."""
     empty = np.equal(cells, None)
     if empty.any():
-        cells[empty] = np.array(list(map(repr, values[empty].tolist())), dtype=object)
+        cells[empty] = np.array(list(map(float.__repr__, values[empty].tolist())), dtype=object)
     return cells
 
 
