@@ -69,3 +69,24 @@ def test_chordal_rotations_solve_the_whole_relaxation(case):
     system = EdgeSystem(graph.num_vertices, graph.dim, free, graph.edge_i, graph.edge_j)
     ours = chordal_rotations(graph, system)
     np.testing.assert_allclose(ours, _dense_relaxation(graph), atol=1e-10, rtol=0)
+
+
+@pytest.mark.parametrize("seed", [0, 2])
+def test_badly_scaled_2d_rotations_are_solved_not_regularised(seed):
+    """30% of the edges 1e-10 as informative: multifrontal Cholesky calls this well-posed system
+    indeterminate, sequential elimination solves it; the regularised QR path (a note, and a pull towards
+    the file's poses that moved the answer by 0.3-0.7 here) is for systems neither can solve.  The
+    tolerance allows for the dense solve's own error at this conditioning (weights spanning ten decades)."""
+    from dataclasses import replace
+
+    graph = _graph_2d(seed, 60)
+    weak = np.random.default_rng(seed).choice(graph.num_edges, int(0.3 * graph.num_edges), replace=False)
+    information = graph.information.copy()
+    information[weak] *= 1e-10
+    graph = replace(graph, information=information)
+    free = np.ones(graph.num_vertices, dtype=bool)
+    free[0] = False
+    notes: list[str] = []
+    ours = chordal_rotations(graph, EdgeSystem(graph.num_vertices, 2, free, graph.edge_i, graph.edge_j), notes)
+    assert notes == []
+    np.testing.assert_allclose(ours, _dense_relaxation(graph), atol=1e-5, rtol=0)

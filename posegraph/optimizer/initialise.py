@@ -290,21 +290,17 @@ def chordal_rotations(
     solved = system.ordering is None
     if d == 2 and not solved:  # row 1 is row 0 turned by a right angle (see the module notes): one solve
         x = _solve(system, known[:, 0])
-        if x is not None:
-            r[system.free, 0] = x[system.free]
-            r[system.free, 1] = x[system.free] @ _QUARTER_TURN.T
+        # multifrontal Cholesky can call a badly scaled system indeterminate that sequential elimination solves
+        rows = _sequential_rows(system, i, j, a_i, a_j, known, 1) if x is None else x[system.free, None]
+        if rows is not None:
+            row0 = rows[:, 0]
+            r[system.free, 0] = row0
+            r[system.free, 1] = row0 @ _QUARTER_TURN.T
             solved = True
     elif not solved:
-        try:
-            bayes_net = system.graph.eliminateSequential(system.ordering)
-        except RuntimeError as exc:
-            if "ndetermina" not in str(exc):
-                raise
-        else:
-            for a in range(d):  # row a of every rotation: the same matrix, the anchors' row a on the right
-                rhs = _known_moved(system.free, i, j, a_i, a_j, None, known[:, a])
-                x = bayes_net.backSubstitute(bayes_net.backSubstituteTranspose(system.gradient(a_i, a_j, rhs)))
-                r[system.free, a] = x.vector().reshape(-1, d)
+        rows = _sequential_rows(system, i, j, a_i, a_j, known, d)
+        if rows is not None:
+            r[system.free] = rows
             solved = True
     if not solved:
         eye_d = np.eye(d)
@@ -327,6 +323,26 @@ def chordal_rotations(
     if not np.isfinite(r).all():
         return None
     return nearest_rotation(r)
+
+
+def _sequential_rows(
+    system: EdgeSystem, i: np.ndarray, j: np.ndarray, a_i: np.ndarray, a_j: np.ndarray, known: np.ndarray, rows: int
+) -> np.ndarray | None:
+    """Rows 0 .. rows-1 of the free rotations (n_free, rows, d) from one sequential factorisation of the
+    filled rotation system (the same matrix for every row, the anchors' row on the right); None when
+    Cholesky finds it indeterminate."""
+    try:
+        bayes_net = system.graph.eliminateSequential(system.ordering)
+    except RuntimeError as exc:
+        if "ndetermina" not in str(exc):
+            raise
+        return None
+    out = np.empty((int(system.free.sum()), rows, system.dim))
+    for a in range(rows):
+        rhs = _known_moved(system.free, i, j, a_i, a_j, None, known[:, a])
+        x = bayes_net.backSubstitute(bayes_net.backSubstituteTranspose(system.gradient(a_i, a_j, rhs)))
+        out[:, a] = x.vector().reshape(-1, system.dim)
+    return out
 
 
 def spanning_tree(graph: PoseGraph, gauge: np.ndarray) -> np.ndarray:
