@@ -71,6 +71,13 @@ def angle(phi: ArrayLike) -> np.ndarray:
     return np.sqrt(np.einsum("...i,...i->...", phi, phi))
 
 
+# w^ entry by entry: the off-diagonal entries of a flattened 3x3 (row by row), the component of w each
+# holds and its sign
+_OFF_DIAGONAL = np.array([1, 2, 3, 5, 6, 7])
+_HAT_COMPONENT = np.array([2, 1, 2, 0, 1, 0])
+_HAT_SIGN = np.array([-1.0, 1.0, 1.0, -1.0, -1.0, 1.0])
+
+
 def assemble(
     c_identity: np.ndarray,
     w: np.ndarray,
@@ -87,14 +94,9 @@ def assemble(
     out = a[..., :, None] * b[..., None, :]
     if a2 is not None:
         out += a2[..., :, None] * b2[..., None, :]
-    out[..., 0, 1] -= w[..., 2]
-    out[..., 0, 2] += w[..., 1]
-    out[..., 1, 0] += w[..., 2]
-    out[..., 1, 2] -= w[..., 0]
-    out[..., 2, 0] -= w[..., 1]
-    out[..., 2, 1] += w[..., 0]
-    idx = np.arange(3)
-    out[..., idx, idx] += c_identity[..., None]
+    flat = out.reshape(*out.shape[:-2], 9)  # a view: out is new and contiguous
+    flat[..., _OFF_DIAGONAL] += w[..., _HAT_COMPONENT] * _HAT_SIGN
+    flat[..., ::4] += c_identity[..., None]
     return out
 
 
