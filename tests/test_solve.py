@@ -16,6 +16,7 @@ from posegraph.graph.synthetic import make_graph
 from posegraph.lie import se3
 from posegraph.optimizer import BACKENDS, INITS, LMParams, graph_cost, solve
 from posegraph.optimizer.lm import LevenbergMarquardt
+from posegraph.optimizer.params import CHORDAL_LAMBDA_INITIAL, GTSAM_LAMBDA_INITIAL
 from posegraph.optimizer.problem import between_factors
 
 from helpers import gtsam_poses, gtsam_values
@@ -200,6 +201,34 @@ def test_history_is_monotone_and_reported(sphere, backend):
     for key in ("initial_cost", "final_cost", "iterations", "time_s", "backend", "init", "termination", "history"):
         assert key in report
     assert r.improved
+
+
+@pytest.mark.parametrize("shape", ["random_walk", "sphere"])
+@pytest.mark.parametrize("scale", [1e-3, 1e-4])
+def test_weak_information_costs_no_iterations_from_the_chordal_guess(shape, scale):
+    """Information scaled by ``scale`` is the same problem (cost times ``scale``); from the chordal guess
+    the LM starts nearly undamped, so the weak version takes no more iterations (GTSAM's 1e-5 takes more)."""
+    g = make_graph(shape, n_poses=300, seed=0).graph
+    weak = replace(g, information=g.information * scale)
+    strong_run, weak_run = solve(g), solve(weak)
+    assert weak_run.init == strong_run.init == "chordal"
+    assert weak_run.history[0].lambda_ == CHORDAL_LAMBDA_INITIAL
+    assert weak_run.iterations == strong_run.iterations
+    assert weak_run.final_cost / scale == pytest.approx(strong_run.final_cost, rel=1e-9)
+    gtsam_default = solve(weak, params=LMParams(lambda_initial=GTSAM_LAMBDA_INITIAL))
+    assert gtsam_default.final_cost == pytest.approx(weak_run.final_cost, rel=1e-9)
+    assert gtsam_default.iterations >= weak_run.iterations
+
+
+def test_the_first_damping_is_gtsams_unless_least_squares_from_a_chordal_guess(sphere):
+    def first(**kwargs):
+        return solve(sphere.graph, **kwargs).history[0].lambda_
+
+    assert first() == first(init="chordal") == CHORDAL_LAMBDA_INITIAL
+    assert first(init="file") == first(init="spanning-tree") == GTSAM_LAMBDA_INITIAL
+    assert first(backend="gtsam") == first(loss=Huber(1.0)) == GTSAM_LAMBDA_INITIAL
+    assert first(params=LMParams(lambda_initial=3e-4)) == 3e-4
+    assert LMParams().initial_damping == GTSAM_LAMBDA_INITIAL
 
 
 def test_a_run_that_does_not_improve_says_so(sphere):

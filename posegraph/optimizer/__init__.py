@@ -275,6 +275,14 @@ def _check(graph: PoseGraph, backend: str, loss: RobustLoss | None, optimizer: s
         )
 
 
+def _settings_for_start(
+    params: LMParams, backend: str, loss: RobustLoss | None, gnc: GncParams | None, used: str
+) -> LMParams:
+    """``params`` with the first damping for the start ``used``: least squares in posegraph's own LM
+    may start nearly undamped from a chordal guess (``LMParams.for_start``); every other run as GTSAM."""
+    return params.for_start(used if backend == "posegraph" and loss is None and gnc is None else "file")
+
+
 def solve(
     graph: PoseGraph,
     backend: str = "posegraph",
@@ -302,6 +310,7 @@ def solve(
     gauge = graph.gauge_vertices() if gauge is None else np.asarray(gauge, dtype=np.intp)
     poses, used, notes, file_cost, start_weights = _start(graph, init, loss, factors, gnc, backend, gauge)
     init_time = time.perf_counter() - start
+    params = _settings_for_start(params, backend, loss, gnc, used)
     if file_cost is None and used != "file":  # evaluated once: before the run, so that a bad file stops it
         file_cost = graph_cost(graph, None, loss, factors)
     if file_cost is not None and not np.isfinite(file_cost):

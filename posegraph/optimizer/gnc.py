@@ -292,7 +292,7 @@ def run(
     problem = _Problem(edges, factors, poses, fixed, stage_params)
     weights = np.ones(m)
     initial_cost = problem.tls_cost(poses, c2, known)
-    history = [Iteration(0, initial_cost, lm_params.lambda_initial, 0.0, 0.0)]
+    history = [Iteration(0, initial_cost, lm_params.initial_damping, 0.0, 0.0)]
     if progress:
         progress(history[0])
     unknown = np.ones(m, dtype=bool)

@@ -177,7 +177,7 @@ def run(
     initial_cost = float(opt.error())  # the gauge priors sit at the start: zero there
     if not np.isfinite(initial_cost):
         raise FloatingPointError(f"the cost at the start is not finite ({initial_cost})")
-    history = [Iteration(0, initial_cost, params.lambda_initial if optimizer == "lm" else 0.0, 0.0, 0.0)]
+    history = [Iteration(0, initial_cost, params.initial_damping if optimizer == "lm" else 0.0, 0.0, 0.0)]
     if progress:
         progress(history[0])
     best = values

@@ -545,7 +545,7 @@ class LevenbergMarquardt:
         cost = self._cost(poses)
         if not np.isfinite(cost):
             raise FloatingPointError(f"the cost at the start is not finite ({cost})")
-        lam = p.lambda_initial
+        lam = p.initial_damping
         history = [Iteration(0, cost, lam, 0.0, 0.0)]
         if progress:
             progress(history[0])

@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
-__all__ = ["LMParams", "converged"]
+__all__ = ["CHORDAL_LAMBDA_INITIAL", "GTSAM_LAMBDA_INITIAL", "LMParams", "converged"]
+
+GTSAM_LAMBDA_INITIAL = 1e-5  # GTSAM's LevenbergMarquardtParams default
+CHORDAL_LAMBDA_INITIAL = 1e-9  # least-squares runs from a chordal guess (see LMParams)
 
 
 @dataclass(frozen=True)
 class LMParams:
     """Levenberg-Marquardt settings, as GTSAM's ``LevenbergMarquardtParams``.
 
-    The damping starts at ``lambda_initial`` and is divided (multiplied) by
+    The damping starts at ``lambda_initial`` (None: see below) and is divided (multiplied) by
     ``lambda_factor`` after an accepted (rejected) step; a step is accepted when
     the ratio of actual to predicted cost decrease exceeds ``min_model_fidelity``.
     The run stops when the cost decreases by less than ``relative_tol`` times
@@ -22,16 +25,22 @@ class LMParams:
     ``min_model_fidelity`` applies to the posegraph backend only (GTSAM's is 1e-3,
     the default here too).
 
-    The defaults differ from GTSAM's in the tolerances only (1e-8 relative and
-    1e-12 absolute instead of 1e-5 and 1e-5), so that runs end at the optimum to
-    many more digits, at the price of an iteration or two.
+    The defaults differ from GTSAM's in the tolerances (1e-8 relative and 1e-12
+    absolute instead of 1e-5 and 1e-5), so that runs end at the optimum to many
+    more digits, at the price of an iteration or two; and in the first damping
+    of least squares in posegraph's own LM from a chordal guess: 1e-9 instead
+    of 1e-5 (``lambda_initial=None``, resolved by ``for_start``, which
+    ``solve`` calls).  The chordal guess lies in the optimum's basin, where
+    damping only holds back the steps along weakly constrained directions (on
+    parking-garage, a long trajectory, 1e-5 damps directions of curvature 1e-8
+    and costs three iterations); a step that fails raises lambda as before.
     """
 
     max_iters: int = 100
     relative_tol: float = 1e-8
     absolute_tol: float = 1e-12
     error_tol: float = 0.0
-    lambda_initial: float = 1e-5
+    lambda_initial: float | None = None
     lambda_factor: float = 10.0
     lambda_upper: float = 1e5
     lambda_lower: float = 0.0
@@ -46,6 +55,17 @@ class LMParams:
             if not getattr(self, name) >= 0:  # NaN too
                 raise ValueError(f"{name} must be a number >= 0")
 
+    @property
+    def initial_damping(self) -> float:
+        """The damping the first step is tried at: ``lambda_initial``, or GTSAM's 1e-5 when None."""
+        return GTSAM_LAMBDA_INITIAL if self.lambda_initial is None else self.lambda_initial
+
+    def for_start(self, init: str) -> LMParams:
+        """These settings for a least-squares run from the ``init`` guess (``lambda_initial`` None resolved)."""
+        if self.lambda_initial is not None:
+            return self
+        return replace(self, lambda_initial=CHORDAL_LAMBDA_INITIAL if init == "chordal" else GTSAM_LAMBDA_INITIAL)
+
     def to_gtsam(self):
         """The same settings as ``gtsam.LevenbergMarquardtParams``."""
         import gtsam
@@ -55,7 +75,7 @@ class LMParams:
         p.setRelativeErrorTol(self.relative_tol)
         p.setAbsoluteErrorTol(self.absolute_tol)
         p.setErrorTol(self.error_tol)
-        p.setlambdaInitial(self.lambda_initial)
+        p.setlambdaInitial(self.initial_damping)
         p.setlambdaFactor(self.lambda_factor)
         p.setlambdaUpperBound(self.lambda_upper)
         p.setlambdaLowerBound(self.lambda_lower)
