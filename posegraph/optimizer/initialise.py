@@ -97,6 +97,7 @@ class EdgeSystem:
         for f in self._factors:
             push(f)
         self.rows = np.concatenate([self.binary, self.only_i, self.only_j])  # the edge of each factor
+        self._with_known = np.flatnonzero(~free[i[self.rows]] | ~free[j[self.rows]]).tolist()  # factor indices
         self.ordering = gtsam.Ordering.ColamdGaussianFactorGraph(self.graph) if self._factors else None
 
     def fill(self, a_i: np.ndarray, a_j: np.ndarray, b: np.ndarray | None, known: np.ndarray) -> None:
@@ -113,20 +114,13 @@ class EdgeSystem:
         for view, r in zip(self._b, rhs[self.rows]):
             view[...] = r
 
-    def gradient(self, a_i: np.ndarray, a_j: np.ndarray, rhs: np.ndarray) -> gtsam.VectorValues:
-        """A^T rhs over the free variables, as GTSAM VectorValues (rhs (m, d))."""
-        g = np.zeros((int(self.free.sum()), self.dim))
-        vi, vj = self.variable[self.i], self.variable[self.j]
-        sides = (
-            (np.concatenate([self.binary, self.only_i]), a_i, vi),
-            (np.concatenate([self.binary, self.only_j]), a_j, vj),
-        )
-        for rows, a, v in sides:
-            np.add.at(g, v[rows], np.einsum("kab,ka->kb", a[rows], rhs[rows]))
-        out = gtsam.VectorValues()
-        for key, value in enumerate(g):
-            out.insert(key, value)
-        return out
+    def refill_known_rhs(self, rhs: np.ndarray) -> None:
+        """Rewrite the right-hand side of the factors with a known end only, from ``rhs`` (m, d): for a
+        system filled with ``b`` None, whose other factors' right-hand sides are zero whatever the known
+        ends are."""
+        rows = self.rows
+        for f in self._with_known:
+            self._b[f][...] = rhs[rows[f]]
 
 
 def _solve_linear(
@@ -339,9 +333,10 @@ def _sequential_rows(
         return None
     out = np.empty((int(system.free.sum()), rows, system.dim))
     for a in range(rows):
-        rhs = _known_moved(system.free, i, j, a_i, a_j, None, known[:, a])
-        x = bayes_net.backSubstitute(bayes_net.backSubstituteTranspose(system.gradient(a_i, a_j, rhs)))
-        out[:, a] = x.vector().reshape(-1, system.dim)
+        system.refill_known_rhs(_known_moved(system.free, i, j, a_i, a_j, None, known[:, a]))
+        # the normal equations R^T R x = A^T b, with A^T b = -gradientAtZero (GTSAM's, in C++)
+        x = bayes_net.backSubstitute(bayes_net.backSubstituteTranspose(system.graph.gradientAtZero()))
+        out[:, a] = -x.vector().reshape(-1, system.dim)
     return out
 
 
