@@ -59,6 +59,7 @@ class FactorSet:
     jacobian: str = "exact"  # or "identity", "first-order": see factors.jacobians
 
     absolute = False  # True where ``measured`` is a pose in the world frame (priors, interpolation)
+    opposite_slots = False  # True where the Jacobians of slot 0 are those of slot 1 negated (between factors)
 
     def __post_init__(self) -> None:
         check_mode(self.jacobian)
@@ -125,8 +126,12 @@ class FactorSet:
         ``residuals`` at these poses (reused where the Jacobians allow: the same numbers, less work)."""
         e, h = self.jacobians(poses, e)
         r, cost, sqrt_w = self._whiten(e)
-        for s in range(h.shape[1]):  # R H in place, one pose's slot at a time (no second (m, k, 6, 6) array)
-            np.matmul(self.sqrt_information, h[:, s], out=h[:, s])
+        if self.opposite_slots:  # R (-H) is -(R H) to the bit: one product
+            np.matmul(self.sqrt_information, h[:, 1], out=h[:, 1])
+            np.negative(h[:, 1], out=h[:, 0])
+        else:
+            for s in range(h.shape[1]):  # R H in place, one pose's slot at a time (no second (m, k, 6, 6) array)
+                np.matmul(self.sqrt_information, h[:, s], out=h[:, s])
         if sqrt_w is not None:
             r = sqrt_w[:, None] * r
             h *= sqrt_w[:, None, None, None]

@@ -35,6 +35,7 @@ class BetweenFactors(FactorSet):
     j: np.ndarray
 
     arity = 2
+    opposite_slots = True  # H_i = -H_j
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -392,8 +392,9 @@ WHY = """### What each peer minimises, and why their costs differ
 - **GTSAM LM**: `BetweenFactorPose3`/`Pose2` from the file, a tight prior on the first pose,
   `LevenbergMarquardtOptimizer` with GTSAM's default parameters: what `gtsam.readG2o` plus LM gives.
 - **posegraph**: the default differs from GTSAM LM in its start (auto: chordal when cheaper; on
-  torus3D that avoids the local minimum every file-start solver falls into) and in tighter
-  tolerances (1e-8 relative), so it ends a little lower where GTSAM stops early.
+  torus3D that avoids the local minimum every file-start solver falls into), in tighter
+  tolerances (1e-8 relative), so it ends a little lower where GTSAM stops early, and in 3D from
+  the chordal guess in its first damping (1e-9 instead of GTSAM's 1e-5).
 """
 
 

@@ -4,6 +4,8 @@ Pose3 factors, and robust losses against GTSAM's mEstimators."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import gtsam
 import numpy as np
 import pytest
@@ -68,6 +70,24 @@ def test_between_jacobians_match_differences(relative_angle, residual_angle):
     f, poses = between_case(rng, 8, relative_angle, residual_angle)
     e = assert_left_jacobians_match_differences(f, poses)
     np.testing.assert_allclose(np.linalg.norm(e[:, 3:], axis=1), residual_angle, atol=1e-9)
+
+
+@pytest.mark.parametrize("loss", [None, Huber(0.5)])
+def test_between_linearisation_whitens_one_slot_and_negates_it_to_the_bit(loss):
+    """``opposite_slots``: pose i's whitened Jacobians are pose j's negated, the same bits as whitening
+    both slots (the general path), and sqrt(w) R H."""
+    rng = np.random.default_rng(7)
+    f, poses = between_case(rng, 64, 1.0, 0.5)
+    f = dataclasses.replace(f, loss=loss)
+    _, h = f.jacobians(poses)
+    np.testing.assert_array_equal(h[:, 0], -h[:, 1])
+    both_slots = type("BothSlots", (BetweenFactors,), {"opposite_slots": False})
+    general = both_slots(**{field.name: getattr(f, field.name) for field in dataclasses.fields(f)})
+    lin = f.linearize(poses)
+    np.testing.assert_array_equal(lin.jacobians, general.linearize(poses).jacobians)
+    r = f.sqrt_information @ f.residuals(poses)[:, :, None]
+    w = 1.0 if loss is None else np.sqrt(loss.weight(np.linalg.norm(r[:, :, 0], axis=1)))[:, None, None, None]
+    np.testing.assert_allclose(lin.jacobians, w * (f.sqrt_information[:, None] @ h), rtol=1e-14, atol=1e-14)
 
 
 @pytest.mark.parametrize("residual_angle", [0.0, 1e-6, 0.7, 2.5])
