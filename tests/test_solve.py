@@ -220,6 +220,26 @@ def test_weak_information_costs_no_iterations_from_the_chordal_guess(shape, scal
     assert gtsam_default.iterations >= weak_run.iterations
 
 
+def test_a_failed_first_step_from_the_chordal_guess_goes_on_as_gtsams_lm(monkeypatch):
+    """Where the nearly undamped first step fails (rough rotations: a poor chordal guess), the damping
+    jumps to GTSAM's 1e-5: the run is GTSAM-default's, step for step, after one extra trial."""
+    g = make_graph("torus", n_poses=100, seed=1, sigma_rot=0.2, sigma_trans=0.2).graph
+    trials = []
+    original = LevenbergMarquardt._trial
+
+    def counted(self, poses, cost, lam):
+        trials.append(lam)
+        return original(self, poses, cost, lam)
+
+    monkeypatch.setattr(LevenbergMarquardt, "_trial", counted)
+    default = solve(g)
+    default_trials, trials[:] = list(trials), []
+    gtsams = solve(g, params=LMParams(lambda_initial=GTSAM_LAMBDA_INITIAL))
+    assert default.init == "chordal" and default_trials[0] == CHORDAL_LAMBDA_INITIAL
+    assert default_trials[1] == GTSAM_LAMBDA_INITIAL and default_trials[1:] == trials
+    assert default.final_cost == gtsams.final_cost and default.iterations == gtsams.iterations
+
+
 def test_the_first_damping_is_gtsams_unless_least_squares_from_a_chordal_guess(sphere):
     def first(**kwargs):
         return solve(sphere.graph, **kwargs).history[0].lambda_

@@ -521,9 +521,10 @@ class LevenbergMarquardt:
             return _Trial(True, stop, trial, trial_cost, float(np.linalg.norm(delta)))
         return _Trial(False, stop, poses, cost, 0.0)
 
-    def _iterate(self, poses: np.ndarray, cost: float, lam: float) -> tuple[_Trial, float, bool]:
-        """One outer iteration: linearise, then raise the damping until a step is accepted, the
-        cost stops changing, or lambda reaches its limit.  (trial, new lambda, limit reached)."""
+    def _iterate(self, poses: np.ndarray, cost: float, lam: float, retry: float = 0.0) -> tuple[_Trial, float, bool]:
+        """One outer iteration: linearise, then raise the damping (to at least ``retry`` at once) until a
+        step is accepted, the cost stops changing, or lambda reaches its limit.  (trial, new lambda,
+        limit reached)."""
         p = self.params
         self._linearize_into(poses)
         while True:
@@ -532,7 +533,7 @@ class LevenbergMarquardt:
                 return trial, max(p.lambda_lower, lam / p.lambda_factor), False
             if trial.stop:
                 return trial, lam, False
-            lam *= p.lambda_factor
+            lam = max(lam * p.lambda_factor, retry)
             if lam >= p.lambda_upper:
                 return trial, lam, True
 
@@ -556,7 +557,8 @@ class LevenbergMarquardt:
             termination = "converged: cost below tolerance"
         try:
             while termination is None and len(history) <= p.max_iters:
-                trial, lam, limit = self._iterate(poses, cost, lam)
+                first = len(history) == 1 and p.lambda_retry is not None
+                trial, lam, limit = self._iterate(poses, cost, lam, p.lambda_retry if first else 0.0)
                 previous, poses, cost = cost, trial.poses, trial.cost
                 history.append(Iteration(len(history), cost, lam, trial.step_norm, time.perf_counter() - began))
                 if progress:

@@ -28,12 +28,15 @@ class LMParams:
     The defaults differ from GTSAM's in the tolerances (1e-8 relative and 1e-12
     absolute instead of 1e-5 and 1e-5), so that runs end at the optimum to many
     more digits, at the price of an iteration or two; and in the first damping
-    of least squares in posegraph's own LM from a chordal guess: 1e-9 instead
-    of 1e-5 (``lambda_initial=None``, resolved by ``for_start``, which
-    ``solve`` calls).  The chordal guess lies in the optimum's basin, where
+    of least squares in posegraph's own LM from a chordal guess
+    (``lambda_initial=None``, resolved by ``for_start``, which ``solve``
+    calls): the first step is tried at 1e-9, nearly Gauss-Newton, and if it
+    fails the run goes on from GTSAM's 1e-5 (``lambda_retry``: the first
+    iteration's damping is raised to at least it after a failed step; posegraph
+    backend only).  The chordal guess lies in the optimum's basin, where
     damping only holds back the steps along weakly constrained directions (on
     parking-garage, a long trajectory, 1e-5 damps directions of curvature 1e-8
-    and costs three iterations); a step that fails raises lambda as before.
+    and costs three iterations).
     """
 
     max_iters: int = 100
@@ -41,6 +44,7 @@ class LMParams:
     absolute_tol: float = 1e-12
     error_tol: float = 0.0
     lambda_initial: float | None = None
+    lambda_retry: float | None = None
     lambda_factor: float = 10.0
     lambda_upper: float = 1e5
     lambda_lower: float = 0.0
@@ -64,7 +68,9 @@ class LMParams:
         """These settings for a least-squares run from the ``init`` guess (``lambda_initial`` None resolved)."""
         if self.lambda_initial is not None:
             return self
-        return replace(self, lambda_initial=CHORDAL_LAMBDA_INITIAL if init == "chordal" else GTSAM_LAMBDA_INITIAL)
+        if init != "chordal":
+            return replace(self, lambda_initial=GTSAM_LAMBDA_INITIAL)
+        return replace(self, lambda_initial=CHORDAL_LAMBDA_INITIAL, lambda_retry=GTSAM_LAMBDA_INITIAL)
 
     def to_gtsam(self):
         """The same settings as ``gtsam.LevenbergMarquardtParams``."""
