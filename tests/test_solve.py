@@ -249,6 +249,9 @@ def test_the_first_damping_is_gtsams_unless_least_squares_from_a_chordal_guess(s
     assert first(backend="gtsam") == first(loss=Huber(1.0)) == GTSAM_LAMBDA_INITIAL
     assert first(params=LMParams(lambda_initial=3e-4)) == 3e-4
     assert LMParams().initial_damping == GTSAM_LAMBDA_INITIAL
+    assert LMParams().for_start("chordal").lambda_retry == GTSAM_LAMBDA_INITIAL
+    assert LMParams(lambda_retry=1e-3).for_start("chordal").lambda_retry == 1e-3
+    assert LMParams().for_start("file").lambda_retry is None
 
 
 def test_a_run_that_does_not_improve_says_so(sphere):

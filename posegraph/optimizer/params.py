@@ -70,7 +70,8 @@ class LMParams:
             return self
         if init != "chordal":
             return replace(self, lambda_initial=GTSAM_LAMBDA_INITIAL)
-        return replace(self, lambda_initial=CHORDAL_LAMBDA_INITIAL, lambda_retry=GTSAM_LAMBDA_INITIAL)
+        retry = GTSAM_LAMBDA_INITIAL if self.lambda_retry is None else self.lambda_retry
+        return replace(self, lambda_initial=CHORDAL_LAMBDA_INITIAL, lambda_retry=retry)
 
     def to_gtsam(self):
         """The same settings as ``gtsam.LevenbergMarquardtParams``."""
