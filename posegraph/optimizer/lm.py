@@ -12,7 +12,10 @@ GTSAM eliminate it (COLAMD or METIS ordering, multifrontal Cholesky), and
 retracts ``T <- exp(d^) T`` for all free poses at once.  The step control is
 GTSAM's: the same damping schedule, model-fidelity test (the linearised
 decrease from the undamped system's error at the step, as GTSAM's LM takes it)
-and convergence checks (see ``LMParams``).  The paths differ from GTSAM's in general, since the
+and convergence checks (see ``LMParams``), with one addition: where the first
+step fails at a ``lambda_initial`` below ``lambda_retry`` (``solve``'s nearly
+undamped first step from a chordal guess), the damping goes straight to
+``lambda_retry``.  The paths differ from GTSAM's in general, since the
 damping ``lambda |d|^2`` is measured in the left chart here and in the right
 one there; both end at the same optimum.
 

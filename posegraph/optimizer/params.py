@@ -44,12 +44,12 @@ class LMParams:
     absolute_tol: float = 1e-12
     error_tol: float = 0.0
     lambda_initial: float | None = None
-    lambda_retry: float | None = None
     lambda_factor: float = 10.0
     lambda_upper: float = 1e5
     lambda_lower: float = 0.0
     min_model_fidelity: float = 1e-3
     ordering: str = "colamd"
+    lambda_retry: float | None = None  # last: the fields before it keep their positions
 
     def __post_init__(self) -> None:
         """Refuse settings no optimiser can run with (ValueError naming the field first)."""
