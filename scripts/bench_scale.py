@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -26,15 +27,22 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_solve import GTSAM_SCRIPT, compile_bytecode, timed  # the one copy of the script and the timer
 
+_MAKE = """import sys
+from posegraph.graph.synthetic import make_graph
+from posegraph.io.g2o import write_g2o
+graph = make_graph(sys.argv[1], n_poses=int(sys.argv[2]), seed=0).graph
+write_g2o(graph, sys.argv[3])
+print(graph.num_edges)
+"""
+
 
 def measure(shape: str, n: int, repeat: int, tmp: Path) -> dict:
     """One graph: the medians of both tools' CPU and memory, their ratios, and the costs they reach."""
-    from posegraph.graph.synthetic import make_graph
-    from posegraph.io.g2o import write_g2o
-
-    graph = make_graph(shape, n_poses=n, seed=0).graph
     path = tmp / f"{shape}-{n}.g2o"
-    write_g2o(graph, path)
+    # made by a child: a child's peak memory counts its parent's at the fork, so this process stays small
+    edges = subprocess.run(
+        [sys.executable, "-c", _MAKE, shape, str(n), str(path)], check=True, capture_output=True, text=True
+    ).stdout
     script = tmp / "gtsam_lm.py"
     script.write_text(GTSAM_SCRIPT)
     ours = [sys.executable, "-m", "posegraph", "optimize", str(path), "-o", str(tmp / "a.g2o"), "-q"]
@@ -48,7 +56,7 @@ def measure(shape: str, n: int, repeat: int, tmp: Path) -> dict:
     return {
         "shape": shape,
         "poses": n,
-        "edges": graph.num_edges,
+        "edges": int(edges),
         "pg_cpu": float(np.median([r[0] for r in a])),
         "gt_cpu": float(np.median([r[0] for r in b])),
         "cpu_ratio": float(np.median([x[0] / y[0] for x, y in zip(a, b)])),
