@@ -280,7 +280,7 @@ def _settings_for_start(
 ) -> LMParams:
     """``params`` with the first damping for the start ``used``: least squares in posegraph's own LM
     may start nearly undamped from a chordal guess (``LMParams.for_start``); every other run as GTSAM."""
-    return params.for_start(used if backend == "posegraph" and loss is None and gnc is None else "file")
+    return params.for_start(used) if backend == "posegraph" and loss is None and gnc is None else params
 
 
 def solve(

@@ -114,10 +114,10 @@ class EdgeSystem:
         for view, r in zip(self._b, rhs[self.rows]):
             view[...] = r
 
-    def refill_known_rhs(self, rhs: np.ndarray) -> None:
-        """Rewrite the right-hand side of the factors with a known end only, from ``rhs`` (m, d): for a
-        system filled with ``b`` None, whose other factors' right-hand sides are zero whatever the known
-        ends are."""
+    def refill_known(self, a_i: np.ndarray, a_j: np.ndarray, known: np.ndarray) -> None:
+        """``fill(a_i, a_j, None, known)`` for a system already filled with these ``a_i``, ``a_j`` and ``b``
+        None: only the right-hand sides of the factors with a known end change."""
+        rhs = _known_moved(self.free, self.i, self.j, a_i, a_j, None, known)
         rows = self.rows
         for f in self._with_known:
             self._b[f][...] = rhs[rows[f]]
@@ -285,14 +285,14 @@ def chordal_rotations(
     if d == 2 and not solved:  # row 1 is row 0 turned by a right angle (see the module notes): one solve
         x = _solve(system, known[:, 0])
         # multifrontal Cholesky can call a badly scaled system indeterminate that sequential elimination solves
-        rows = _sequential_rows(system, i, j, a_i, a_j, known, 1) if x is None else x[system.free, None]
+        rows = _sequential_rows(system, a_i, a_j, known, 1) if x is None else x[system.free, None]
         if rows is not None:
             row0 = rows[:, 0]
             r[system.free, 0] = row0
             r[system.free, 1] = row0 @ _QUARTER_TURN.T
             solved = True
     elif not solved:
-        rows = _sequential_rows(system, i, j, a_i, a_j, known, d)
+        rows = _sequential_rows(system, a_i, a_j, known, d)
         if rows is not None:
             r[system.free] = rows
             solved = True
@@ -320,7 +320,7 @@ def chordal_rotations(
 
 
 def _sequential_rows(
-    system: EdgeSystem, i: np.ndarray, j: np.ndarray, a_i: np.ndarray, a_j: np.ndarray, known: np.ndarray, rows: int
+    system: EdgeSystem, a_i: np.ndarray, a_j: np.ndarray, known: np.ndarray, rows: int
 ) -> np.ndarray | None:
     """Rows 0 .. rows-1 of the free rotations (n_free, rows, d) from one sequential factorisation of the
     filled rotation system (the same matrix for every row, the anchors' row on the right); None when
@@ -333,7 +333,7 @@ def _sequential_rows(
         return None
     out = np.empty((int(system.free.sum()), rows, system.dim))
     for a in range(rows):
-        system.refill_known_rhs(_known_moved(system.free, i, j, a_i, a_j, None, known[:, a]))
+        system.refill_known(a_i, a_j, known[:, a])
         # the normal equations R^T R x = A^T b, with A^T b = -gradientAtZero (GTSAM's, in C++)
         x = bayes_net.backSubstitute(bayes_net.backSubstituteTranspose(system.graph.gradientAtZero()))
         out[:, a] = -x.vector().reshape(-1, system.dim)

@@ -560,8 +560,8 @@ class LevenbergMarquardt:
             termination = "converged: cost below tolerance"
         try:
             while termination is None and len(history) <= p.max_iters:
-                first = len(history) == 1 and p.lambda_retry is not None
-                trial, lam, limit = self._iterate(poses, cost, lam, p.lambda_retry if first else 0.0)
+                retry = p.lambda_retry if len(history) == 1 and p.lambda_retry is not None else 0.0
+                trial, lam, limit = self._iterate(poses, cost, lam, retry)
                 previous, poses, cost = cost, trial.poses, trial.cost
                 history.append(Iteration(len(history), cost, lam, trial.step_norm, time.perf_counter() - began))
                 if progress:

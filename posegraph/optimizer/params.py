@@ -65,11 +65,10 @@ class LMParams:
         return GTSAM_LAMBDA_INITIAL if self.lambda_initial is None else self.lambda_initial
 
     def for_start(self, init: str) -> LMParams:
-        """These settings for a least-squares run from the ``init`` guess (``lambda_initial`` None resolved)."""
-        if self.lambda_initial is not None:
+        """These settings for a least-squares run in posegraph's LM from the ``init`` guess: from a chordal
+        guess, ``lambda_initial`` None becomes 1e-9 with a retry at 1e-5; otherwise unchanged."""
+        if self.lambda_initial is not None or init != "chordal":
             return self
-        if init != "chordal":
-            return replace(self, lambda_initial=GTSAM_LAMBDA_INITIAL)
         retry = GTSAM_LAMBDA_INITIAL if self.lambda_retry is None else self.lambda_retry
         return replace(self, lambda_initial=CHORDAL_LAMBDA_INITIAL, lambda_retry=retry)
 
