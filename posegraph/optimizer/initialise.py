@@ -48,6 +48,8 @@ import numpy as np
 from posegraph.graph import PoseGraph, compose_from_edges
 from posegraph.lie.rotations import nearest_rotation
 
+from .linear import zero_jacobian_factors
+
 __all__ = ["PULL", "EdgeSystem", "rotation_weights", "chordal", "chordal_rotations", "spanning_tree", "chordal_or_tree"]
 
 PULL = 1e-12  # weight of the pull towards the file's poses, relative to the largest weight (fallback only)
@@ -79,17 +81,11 @@ class EdgeSystem:
         self.binary = np.flatnonzero((vi >= 0) & (vj >= 0) & (vi != vj))
         self.only_i = np.flatnonzero((vi >= 0) & (vj < 0))
         self.only_j = np.flatnonzero((vj >= 0) & (vi < 0))
-        unit = gtsam.noiseModel.Unit.Create(dim)
-        zeros_a, zeros_b = np.zeros((dim, dim)), np.zeros(dim)
         self.graph = gtsam.GaussianFactorGraph()
-        make = gtsam.JacobianFactor
-        binary = [
-            make(ki, zeros_a, kj, zeros_a, zeros_b, unit)
-            for ki, kj in zip(vi[self.binary].tolist(), vj[self.binary].tolist())
-        ]
-        unary = [
-            make(key, zeros_a, zeros_b, unit) for key in np.concatenate([vi[self.only_i], vj[self.only_j]]).tolist()
-        ]
+        pairs = np.stack([vi[self.binary], vj[self.binary]], axis=1)
+        singles = np.concatenate([vi[self.only_i], vj[self.only_j]])[:, None]
+        binary = zero_jacobian_factors(pairs, np.ones(len(pairs), dtype=int), dim)
+        unary = zero_jacobian_factors(singles, np.ones(len(singles), dtype=int), dim)
         self._factors = binary + unary
         self._a = [f.getA() for f in self._factors]
         self._b = [f.getb() for f in self._factors]

@@ -53,10 +53,10 @@ from factors.base import FactorSet, Linearization
 from posegraph.lie import se3
 from posegraph.lie.charts import swap_tangent
 
+from .linear import zero_jacobian_factors
 from .params import LMParams, converged
 from .result import Iteration, ProgressCallback, Result
 
-_UNIT6 = gtsam.noiseModel.Unit.Create(6)
 CHARTS = ("left", "right")
 RETRACTIONS = ("left", "right", "left-swapped", "right-swapped")
 ORDERINGS = {
@@ -94,7 +94,7 @@ class _Group:
     def build(cls, rows, keys, select, bounds) -> _Group:
         """The group's JacobianFactors (zeros) and their buffers."""
         heights = np.diff(bounds)
-        factors = _jacobian_factors(keys, heights)
+        factors = zero_jacobian_factors(keys, heights, 6)
         a_views = [f.getA() for f in factors]
         b_views = [f.getb() for f in factors]
         single, stacked = np.flatnonzero(heights == 1), np.flatnonzero(heights > 1)
@@ -225,48 +225,6 @@ def _write_b(group: _Group, values: np.ndarray) -> None:
         views[f][...] = values[group.rows[group.bounds[f] : group.bounds[f + 1]]].reshape(-1)
 
 
-def _jacobian_factors(keys: np.ndarray, heights: np.ndarray) -> list[gtsam.JacobianFactor]:
-    """Zero JacobianFactors on the variables ``keys`` (J, q) with ``heights`` (J,) factors (6 rows each) apiece:
-    one wrapper call each for up to three keys (the zero blocks and the unit model shared per height)."""
-    q = keys.shape[1]
-    if q > 3:
-        return [_jacobian_factor(k, 6 * int(h)) for k, h in zip(keys, heights.tolist())]
-    out: list = [None] * len(keys)
-    make = gtsam.JacobianFactor
-    for height in sorted(set(heights.tolist())):
-        at = np.flatnonzero(heights == height)
-        rows = 6 * int(height)
-        unit = _UNIT6 if rows == 6 else gtsam.noiseModel.Unit.Create(rows)
-        zeros_a, zeros_b = np.zeros((rows, 6)), np.zeros(rows)
-        if q == 1:
-            made = [make(a, zeros_a, zeros_b, unit) for a in keys[at, 0].tolist()]
-        elif q == 2:
-            made = [make(a, zeros_a, b, zeros_a, zeros_b, unit) for a, b in keys[at].tolist()]
-        else:
-            made = [make(a, zeros_a, b, zeros_a, c, zeros_a, zeros_b, unit) for a, b, c in keys[at].tolist()]
-        for f, factor in zip(at.tolist(), made):
-            out[f] = factor
-    return out
-
-
-def _jacobian_factor(keys: np.ndarray, height: int) -> gtsam.JacobianFactor:
-    """A zero JacobianFactor of ``height`` rows on more than three 6-dimensional variables ``keys``.
-
-    The wrapper's constructors stop at three keys: one factor holding every row on the first three is
-    combined with row-less factors on the others."""
-    unit = gtsam.noiseModel.Unit.Create(height)
-    zeros_a, zeros_b = np.zeros((height, 6)), np.zeros(height)
-    graph = gtsam.GaussianFactorGraph()
-    graph.add(gtsam.JacobianFactor(int(keys[0]), zeros_a, int(keys[1]), zeros_a, int(keys[2]), zeros_a, zeros_b, unit))
-    empty = gtsam.noiseModel.Unit.Create(0)
-    for key in keys[3:]:
-        graph.add(gtsam.JacobianFactor(int(key), np.zeros((0, 6)), np.zeros(0), empty))
-    ordering = gtsam.Ordering()
-    for key in keys:
-        ordering.push_back(int(key))
-    return gtsam.JacobianFactor(graph, ordering)
-
-
 class LevenbergMarquardt:
     """Levenberg-Marquardt over poses (n, 4, 4) for a list of batched factor sets.
 
@@ -321,7 +279,7 @@ class LevenbergMarquardt:
                     self._graph.push_back(f)  # shares the factor (add would copy it)
                     self._undamped.push_back(f)
         self._in_graph = [_covered(plan, len(fs)) for plan, fs in zip(self._plans, self._factor_sets)]
-        self._damping = _jacobian_factors(np.arange(self.n_free)[:, None], np.ones(self.n_free, dtype=int))
+        self._damping = zero_jacobian_factors(np.arange(self.n_free)[:, None], np.ones(self.n_free, dtype=int), 6)
         self._damping_views = [f.getA() for f in self._damping]
         for f in self._damping:
             self._graph.push_back(f)
