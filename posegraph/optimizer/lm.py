@@ -479,7 +479,8 @@ class LevenbergMarquardt:
         accepted = lin_decrease > np.finfo(float).eps * old_lin and change / lin_decrease > p.min_model_fidelity
         stop = abs(change) < p.relative_tol * cost
         if accepted:
-            return _Trial(True, stop, trial, trial_cost, float(np.linalg.norm(delta)))
+            # not np.linalg.norm: its BLAS dot wakes OpenBLAS's threads, which then spin through the next solve
+            return _Trial(True, stop, trial, trial_cost, float(np.sqrt(np.einsum("ij,ij->", delta, delta))))
         return _Trial(False, stop, poses, cost, 0.0)
 
     def _iterate(self, poses: np.ndarray, cost: float, lam: float, retry: float = 0.0) -> tuple[_Trial, float, bool]:
