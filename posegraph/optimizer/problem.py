@@ -16,7 +16,7 @@ from factors import BetweenFactors, FactorSet
 from factors.loss import RobustLoss
 from posegraph.errors import InputError
 from posegraph.graph import PoseGraph
-from posegraph.lie.rotations import se2_log
+from posegraph.lie.rotations import homogeneous_inverse, se2_log
 
 __all__ = ["between_factors", "edge_r2", "graph_cost", "edge_costs", "cost_error"]
 
@@ -35,7 +35,7 @@ def edge_r2(graph, poses: np.ndarray | None = None) -> np.ndarray:
     if graph.dim == 3:
         e = between_factors(graph).residuals(poses)
     else:
-        e = se2_log(np.linalg.inv(poses[graph.edge_i] @ graph.measured) @ poses[graph.edge_j])
+        e = se2_log(homogeneous_inverse(poses[graph.edge_i] @ graph.measured) @ poses[graph.edge_j])
     return np.einsum("mi,mij,mj->m", e, graph.information, e)
 
 
