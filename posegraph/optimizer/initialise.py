@@ -94,6 +94,7 @@ class EdgeSystem:
             push(f)
         self.rows = np.concatenate([self.binary, self.only_i, self.only_j])  # the edge of each factor
         self._with_known = np.flatnonzero(~free[i[self.rows]] | ~free[j[self.rows]]).tolist()  # factor indices
+        self._b_zero = True  # every b buffer without a known end holds zeros (as made)
         self.ordering = gtsam.Ordering.ColamdGaussianFactorGraph(self.graph) if self._factors else None
 
     def fill(self, a_i: np.ndarray, a_j: np.ndarray, b: np.ndarray | None, known: np.ndarray) -> None:
@@ -107,13 +108,20 @@ class EdgeSystem:
             view[...] = a
         for view, a in zip(self._a[nb:], single):
             view[...] = a
+        if b is None and self._b_zero:  # only the factors with a known end have a right-hand side
+            self._write_known(rhs)
+            return
         for view, r in zip(self._b, rhs[self.rows]):
             view[...] = r
+        self._b_zero = b is None
 
     def refill_known(self, a_i: np.ndarray, a_j: np.ndarray, known: np.ndarray) -> None:
         """``fill(a_i, a_j, None, known)`` for a system already filled with these ``a_i``, ``a_j`` and ``b``
         None: only the right-hand sides of the factors with a known end change."""
-        rhs = _known_moved(self.free, self.i, self.j, a_i, a_j, None, known)
+        self._write_known(_known_moved(self.free, self.i, self.j, a_i, a_j, None, known))
+
+    def _write_known(self, rhs: np.ndarray) -> None:
+        """Write the right-hand sides ``rhs`` (m, d) of the factors with a known end."""
         rows = self.rows
         for f in self._with_known:
             self._b[f][...] = rhs[rows[f]]
