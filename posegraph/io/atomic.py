@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import contextlib
 import errno
-import json
 import math
 import os
 import shutil
@@ -314,6 +313,7 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> None:
 
 def json_bytes(obj) -> bytes:
     """Indented JSON, floats at full precision; NaN and infinities become null (JSON has none)."""
+    import json  # only reports are JSON: a run without one never loads it
 
     def clean(x):
         if isinstance(x, float) and not math.isfinite(x):
