@@ -254,6 +254,14 @@ def test_the_first_damping_is_gtsams_unless_least_squares_from_a_chordal_guess(s
     assert LMParams().for_start("file").lambda_retry is None
 
 
+@pytest.mark.parametrize("field", ["lambda_initial", "lambda_retry"])
+@pytest.mark.parametrize("value", [0.0, -1e-5, float("nan"), float("inf")])
+def test_a_damping_that_no_lm_can_start_from_is_refused(field, value):
+    with pytest.raises(ValueError, match=f"^{field} must be None or a finite number > 0"):
+        LMParams(**{field: value})
+    assert getattr(LMParams(**{field: 1e-7}), field) == 1e-7
+
+
 def test_a_run_that_does_not_improve_says_so(sphere):
     first = solve(sphere.graph, init="chordal", params=TIGHT)
     poses = first.poses

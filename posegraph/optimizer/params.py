@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 __all__ = ["CHORDAL_LAMBDA_INITIAL", "GTSAM_LAMBDA_INITIAL", "LMParams", "converged"]
@@ -58,6 +59,10 @@ class LMParams:
         for name in ("relative_tol", "absolute_tol", "error_tol"):
             if not getattr(self, name) >= 0:  # NaN too
                 raise ValueError(f"{name} must be a number >= 0")
+        for name in ("lambda_initial", "lambda_retry"):
+            value = getattr(self, name)
+            if value is not None and not 0 < value < math.inf:  # NaN too
+                raise ValueError(f"{name} must be None or a finite number > 0")
 
     @property
     def initial_damping(self) -> float:
