@@ -21,7 +21,8 @@ from posegraph.identities._registry import SheetSection, by_id, records
 from posegraph.identities._samples import _unit
 from posegraph.lie import se3, series, so3
 
-SHEET = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "so3-se3-identities.txt"
+SHEET = Path(__file__).resolve().parent / "data" / "so3-se3-identities.txt"  # a copy of the sheet, as distributed
+SHARED_SHEET = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "so3-se3-identities.txt"
 
 RECORDS = ids.REGISTRY
 CORRECTED = [r for r in RECORDS if r.correction is not None]
@@ -206,7 +207,11 @@ def _normal(text: str) -> str:
     return re.sub(r"\s+", " ", text).strip().removesuffix(r"\\").strip()
 
 
-@pytest.mark.skipif(not SHEET.exists(), reason="identity sheet not found next to the repository")
+@pytest.mark.skipif(not SHARED_SHEET.exists(), reason="no shared copy of the sheet next to the repository")
+def test_the_bundled_sheet_is_the_shared_one_byte_for_byte() -> None:
+    assert SHEET.read_bytes() == SHARED_SHEET.read_bytes()
+
+
 def test_registry_covers_every_line_of_the_sheet() -> None:
     lines = [_normal(line) for line in SHEET.read_text().splitlines()]
     math_lines = [l for l in lines if "&" in l or l.startswith("$$\\alpha")]
