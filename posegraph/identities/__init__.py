@@ -1,7 +1,7 @@
 """The SO(3)/SE(3) identity sheet, line by line, as a registry of numerical checks.
 
-Every line of the identity sheet (``tests/data/so3-se3-identities.txt``; Barfoot, *State
-Estimation for Robotics*, identities and approximations) is one
+Every line of the sheet (Barfoot, *State Estimation for Robotics*, identities
+and approximations; the tests hold a copy of it) is one
 :class:`Identity` record, or two when a printed line holds two statements
 (``T xi^ = xi^ T, curlyT xi^curly = xi^curly curlyT``) or a chain that ends in
 an approximation (``C^-1 = C^T = sum ... ~ 1 - phi^``).  Each record is

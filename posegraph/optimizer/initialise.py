@@ -111,6 +111,7 @@ class EdgeSystem:
         if b is None and self._b_zero:  # only the factors with a known end have a right-hand side
             self._write_known(rhs)
             return
+        self._b_zero = False  # until every b is written (an interrupted write leaves no false claim)
         for view, r in zip(self._b, rhs[self.rows]):
             view[...] = r
         self._b_zero = b is None
