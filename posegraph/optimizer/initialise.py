@@ -84,8 +84,8 @@ class EdgeSystem:
         self.graph = gtsam.GaussianFactorGraph()
         pairs = np.stack([vi[self.binary], vj[self.binary]], axis=1)
         singles = np.concatenate([vi[self.only_i], vj[self.only_j]])[:, None]
-        binary = zero_jacobian_factors(pairs, np.ones(len(pairs), dtype=int), dim)
-        unary = zero_jacobian_factors(singles, np.ones(len(singles), dtype=int), dim)
+        binary = zero_jacobian_factors(pairs, dim)
+        unary = zero_jacobian_factors(singles, dim)
         self._factors = binary + unary
         self._a = [f.getA() for f in self._factors]
         self._b = [f.getb() for f in self._factors]

@@ -12,11 +12,13 @@ import numpy as np
 __all__ = ["zero_jacobian_factors"]
 
 
-def zero_jacobian_factors(keys: np.ndarray, heights: np.ndarray, dim: int) -> list[gtsam.JacobianFactor]:
+def zero_jacobian_factors(keys: np.ndarray, dim: int, heights: np.ndarray | None = None) -> list[gtsam.JacobianFactor]:
     """Zero JacobianFactors on the ``dim``-dimensional variables ``keys`` (J, q), ``heights`` (J,) blocks of
-    ``dim`` rows apiece: one wrapper call each for up to three keys (the zero blocks and the unit model
-    shared per height)."""
+    ``dim`` rows apiece (None: one each): one wrapper call each for up to three keys (the zero blocks and
+    the unit model shared per height)."""
     q = keys.shape[1]
+    if heights is None:
+        heights = np.ones(len(keys), dtype=int)
     if q > 3:
         return [_jacobian_factor(k, dim * int(h), dim) for k, h in zip(keys, heights.tolist())]
     out: list = [None] * len(keys)

@@ -94,7 +94,7 @@ class _Group:
     def build(cls, rows, keys, select, bounds) -> _Group:
         """The group's JacobianFactors (zeros) and their buffers."""
         heights = np.diff(bounds)
-        factors = zero_jacobian_factors(keys, heights, 6)
+        factors = zero_jacobian_factors(keys, 6, heights)
         a_views = [f.getA() for f in factors]
         b_views = [f.getb() for f in factors]
         single, stacked = np.flatnonzero(heights == 1), np.flatnonzero(heights > 1)
@@ -279,7 +279,7 @@ class LevenbergMarquardt:
                     self._graph.push_back(f)  # shares the factor (add would copy it)
                     self._undamped.push_back(f)
         self._in_graph = [_covered(plan, len(fs)) for plan, fs in zip(self._plans, self._factor_sets)]
-        self._damping = zero_jacobian_factors(np.arange(self.n_free)[:, None], np.ones(self.n_free, dtype=int), 6)
+        self._damping = zero_jacobian_factors(np.arange(self.n_free)[:, None], 6)
         self._damping_views = [f.getA() for f in self._damping]
         for f in self._damping:
             self._graph.push_back(f)
